@@ -1,0 +1,401 @@
+//! Elementary contact tests between the swept spheres of two sphero-polyhedra.
+//!
+//! Two bodies `i` and `j` touch at a set of *sub-contacts*, each from one pair of features whose
+//! swept spheres overlap: vertex-vertex, vertex-edge (and edge-vertex), edge-edge, vertex-face (and
+//! face-vertex). A face-face contact is thus the corners of the overlap polygon: the vertices of
+//! each face inside the other, and the crossings of their edges.
+//!
+//! Conventions: the normal is a unit vector pointing from body `j` towards body `i`, so that a
+//! repulsive normal force on `i` is `+f n`. The overlap `h` (m) is the sum of the radii minus the
+//! distance between the two features; the contact point is the middle of the overlap zone.
+//!
+//! Each sub-contact is *valid* only in its own region, so that one touching is counted once:
+//! a vertex-face point while the vertex lies over the face; vertex-edge and edge-edge points while
+//! the closest points lie strictly inside the segments (parallel edges are left to the vertex
+//! tests), and a vertex-edge point only while the vertex does not lie over a face of that edge; a
+//! vertex-vertex point only while neither vertex lies alongside an edge of the other.
+
+use crate::math::{Real, Vector};
+use crate::posed::PosedShape;
+use crate::shape::NONE;
+use serde::{Deserialize, Serialize};
+
+/// Which pair of features a sub-contact joins: the first word names the feature of body `i`,
+/// the second that of body `j`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum SubContactKind {
+    /// Vertex of `i` against vertex of `j`.
+    VertexVertex = 0,
+    /// Vertex of `i` against edge of `j`.
+    VertexEdge = 1,
+    /// Edge of `i` against vertex of `j`.
+    EdgeVertex = 2,
+    /// Edge of `i` against edge of `j`.
+    EdgeEdge = 3,
+    /// Vertex of `i` against face of `j`.
+    VertexFace = 4,
+    /// Face of `i` against vertex of `j`.
+    FaceVertex = 5,
+}
+
+impl SubContactKind {
+    /// A short name for output files: `vv`, `ve`, `ev`, `ee`, `vf`, `fv`.
+    pub fn short_name(self) -> &'static str {
+        match self {
+            SubContactKind::VertexVertex => "vv",
+            SubContactKind::VertexEdge => "ve",
+            SubContactKind::EdgeVertex => "ev",
+            SubContactKind::EdgeEdge => "ee",
+            SubContactKind::VertexFace => "vf",
+            SubContactKind::FaceVertex => "fv",
+        }
+    }
+}
+
+/// A candidate sub-contact: a pair of features that may touch. Together with the two bodies it is
+/// the sub-contact's identity, which carries its history. Ordered by (kind, feature of `i`,
+/// feature of `j`), the order in which the Verlet list stores them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Candidate {
+    /// Which features.
+    pub kind: SubContactKind,
+    /// Index of the feature of body `i` (a vertex, edge or face index, by `kind`).
+    pub feature_i: u32,
+    /// Index of the feature of body `j`.
+    pub feature_j: u32,
+}
+
+/// Where and how deep one sub-contact is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubContactGeometry {
+    /// Middle of the overlap zone, world frame (m).
+    pub point: Vector,
+    /// Unit normal, from body `j` towards body `i`.
+    pub normal: Vector,
+    /// Overlap of the swept spheres (m), > 0.
+    pub overlap: Real,
+}
+
+/// Segment parameters this close to an end count as the end: the vertex tests take over there.
+/// Without it, round-off decides between an edge point and a vertex point in aligned stackings.
+const END_TOLERANCE: Real = 1e-9;
+
+#[inline]
+fn inside_face(p: &Vector, s: &PosedShape, f: usize) -> bool {
+    let face = s.shape.face(f);
+    let off = s.shape.face_offset(f);
+    face.iter()
+        .enumerate()
+        .all(|(k, &v)| (p - s.vertices[v as usize]).dot(&s.edge_normals[off + k]) >= 0.0)
+}
+
+#[inline]
+fn geometry(on_i: Vector, r_i: Real, on_j: Vector, r_j: Real, normal: Vector, dist: Real) -> SubContactGeometry {
+    SubContactGeometry {
+        point: (on_i + on_j) * 0.5 + normal * ((r_j - r_i) * 0.5),
+        normal,
+        overlap: r_i + r_j - dist,
+    }
+}
+
+/// Vertex `v` of shape `sv` against face `f` of shape `sf`; the normal points from `sf` to `sv`.
+#[inline]
+pub fn vertex_face(sv: &PosedShape, v: u32, sf: &PosedShape, f: u32) -> Option<SubContactGeometry> {
+    let p = sv.vertices[v as usize];
+    let f = f as usize;
+    let n = sf.face_normals[f];
+    let a0 = sf.vertices[sf.shape.face(f)[0] as usize];
+    let s = (p - a0).dot(&n);
+    let (rv, rf) = (sv.shape.radius(), sf.shape.radius());
+    if !(s > 0.0 && s < rv + rf) || !inside_face(&p, sf, f) {
+        return None;
+    }
+    Some(geometry(p, rv, p - n * s, rf, n, s))
+}
+
+/// Vertex `v` of shape `sv` against edge `e` of shape `se`; the normal points from `se` to `sv`.
+#[inline]
+pub fn vertex_edge(sv: &PosedShape, v: u32, se: &PosedShape, e: u32) -> Option<SubContactGeometry> {
+    let p = sv.vertices[v as usize];
+    let [ia, ib] = se.shape.edges()[e as usize];
+    let a = se.vertices[ia as usize];
+    let d = se.vertices[ib as usize] - a;
+    let t = (p - a).dot(&d) / d.norm_squared();
+    if !(t > END_TOLERANCE && t < 1.0 - END_TOLERANCE) {
+        return None;
+    }
+    let q = a + d * t;
+    let diff = p - q;
+    let dist2 = diff.norm_squared();
+    let (rv, re) = (sv.shape.radius(), se.shape.radius());
+    let rsum = rv + re;
+    if !(dist2 < rsum * rsum && dist2 > 0.0) {
+        return None;
+    }
+    for f in se.shape.edge_faces(e as usize) {
+        if f != NONE && (p - a).dot(&se.face_normals[f as usize]) > 0.0 && inside_face(&p, se, f as usize) {
+            return None; // the vertex lies over a face of this edge: a vertex-face point
+        }
+    }
+    let dist = dist2.sqrt();
+    Some(geometry(p, rv, q, re, diff / dist, dist))
+}
+
+/// Edge `ea` of shape `sa` against edge `eb` of shape `sb`; the normal points from `sb` to `sa`.
+#[inline]
+pub fn edge_edge(sa: &PosedShape, ea: u32, sb: &PosedShape, eb: u32) -> Option<SubContactGeometry> {
+    let [a0, a1] = sa.shape.edges()[ea as usize];
+    let [b0, b1] = sb.shape.edges()[eb as usize];
+    let p1 = sa.vertices[a0 as usize];
+    let d1 = sa.vertices[a1 as usize] - p1;
+    let p2 = sb.vertices[b0 as usize];
+    let d2 = sb.vertices[b1 as usize] - p2;
+    let r = p1 - p2;
+    let (a, b, e) = (d1.dot(&d1), d1.dot(&d2), d2.dot(&d2));
+    let denom = a * e - b * b;
+    if denom <= 1e-10 * a * e {
+        return None; // parallel edges: left to the vertex tests
+    }
+    let (c, f) = (d1.dot(&r), d2.dot(&r));
+    let s = (b * f - c * e) / denom;
+    let t = (a * f - b * c) / denom;
+    let inside = |x: Real| x > END_TOLERANCE && x < 1.0 - END_TOLERANCE;
+    if !(inside(s) && inside(t)) {
+        return None;
+    }
+    let qa = p1 + d1 * s;
+    let qb = p2 + d2 * t;
+    let diff = qa - qb;
+    let dist2 = diff.norm_squared();
+    let (ra, rb) = (sa.shape.radius(), sb.shape.radius());
+    let rsum = ra + rb;
+    if !(dist2 < rsum * rsum) {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let normal = if dist > 1e-12 * rsum {
+        diff / dist
+    } else {
+        // The core edges cross: take their common normal, turned out of `sb`.
+        let mut n = d1.cross(&d2).normalize();
+        let out: Vector = sb
+            .shape
+            .edge_faces(eb as usize)
+            .iter()
+            .filter(|&&f| f != NONE)
+            .map(|&f| sb.face_normals[f as usize])
+            .sum();
+        if n.dot(&out) < 0.0 {
+            n = -n;
+        }
+        n
+    };
+    Some(geometry(qa, ra, qb, rb, normal, dist))
+}
+
+/// Vertex `va` of shape `sa` against vertex `vb` of shape `sb`; the normal points from `sb` to `sa`.
+#[inline]
+pub fn vertex_vertex(sa: &PosedShape, va: u32, sb: &PosedShape, vb: u32) -> Option<SubContactGeometry> {
+    let pa = sa.vertices[va as usize];
+    let pb = sb.vertices[vb as usize];
+    let diff = pa - pb;
+    let dist2 = diff.norm_squared();
+    let (ra, rb) = (sa.shape.radius(), sb.shape.radius());
+    let rsum = ra + rb;
+    if !(dist2 < rsum * rsum && dist2 > 0.0) {
+        return None;
+    }
+    // Each vertex must be in the other's vertex region (behind every edge leaving it).
+    let alongside = |s: &PosedShape, v: u32, x: &Vector| {
+        let pv = s.vertices[v as usize];
+        s.shape
+            .neighbours(v as usize)
+            .iter()
+            .any(|&w| (x - pv).dot(&(s.vertices[w as usize] - pv)) > 0.0)
+    };
+    if alongside(sb, vb, &pa) || alongside(sa, va, &pb) {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    Some(geometry(pa, ra, pb, rb, diff / dist, dist))
+}
+
+/// Evaluates candidate `c` between body `i` (shape `si`) and body `j` (shape `sj`): its geometry
+/// if its swept spheres overlap and it is valid in its region, `None` otherwise.
+#[inline]
+pub fn evaluate(si: &PosedShape, sj: &PosedShape, c: Candidate) -> Option<SubContactGeometry> {
+    let flip = |g: SubContactGeometry| SubContactGeometry { normal: -g.normal, ..g };
+    match c.kind {
+        SubContactKind::VertexVertex => vertex_vertex(si, c.feature_i, sj, c.feature_j),
+        SubContactKind::VertexEdge => vertex_edge(si, c.feature_i, sj, c.feature_j),
+        SubContactKind::EdgeVertex => vertex_edge(sj, c.feature_j, si, c.feature_i).map(flip),
+        SubContactKind::EdgeEdge => edge_edge(si, c.feature_i, sj, c.feature_j),
+        SubContactKind::VertexFace => vertex_face(si, c.feature_i, sj, c.feature_j),
+        SubContactKind::FaceVertex => vertex_face(sj, c.feature_j, si, c.feature_i).map(flip),
+    }
+}
+
+/// Distance (m) from point `p` to segment `[a, b]`.
+#[inline]
+pub fn point_segment_distance(p: &Vector, a: &Vector, b: &Vector) -> Real {
+    let d = b - a;
+    let l2 = d.norm_squared();
+    let t = if l2 > 0.0 { ((p - a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + d * t)).norm()
+}
+
+/// Distance (m) between segments `[p1, q1]` and `[p2, q2]`.
+pub fn segment_segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vector) -> Real {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    let (s, t);
+    if a <= Real::MIN_POSITIVE && e <= Real::MIN_POSITIVE {
+        return r.norm();
+    }
+    if a <= Real::MIN_POSITIVE {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(&r);
+        if e <= Real::MIN_POSITIVE {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(&d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > 0.0 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    ((p1 + d1 * s) - (p2 + d2 * t)).norm()
+}
+
+/// Distance (m) from point `p` to face `f` of `s` (the closed polygon).
+pub fn point_face_distance(p: &Vector, s: &PosedShape, f: usize) -> Real {
+    let face = s.shape.face(f);
+    if inside_face(p, s, f) {
+        let a0 = s.vertices[face[0] as usize];
+        return (p - a0).dot(&s.face_normals[f]).abs();
+    }
+    (0..face.len())
+        .map(|k| {
+            let a = s.vertices[face[k] as usize];
+            let b = s.vertices[face[(k + 1) % face.len()] as usize];
+            point_segment_distance(p, &a, &b)
+        })
+        .fold(Real::INFINITY, Real::min)
+}
+
+/// Appends to `out` every feature pair of bodies `i` and `j` whose core features are closer than
+/// the sum of the radii plus `margin` (m): the sub-contacts that may become active while neither
+/// body moves by more than `margin / 2`. `centre_i`, `centre_j` and `core_radius_*` bound each
+/// core (a sphere holding all its vertices) and prune far features. Sorted by [`Candidate`] order.
+#[allow(clippy::too_many_arguments)]
+pub fn candidates(
+    si: &PosedShape,
+    centre_i: &Vector,
+    core_radius_i: Real,
+    sj: &PosedShape,
+    centre_j: &Vector,
+    core_radius_j: Real,
+    margin: Real,
+    out: &mut Vec<Candidate>,
+) {
+    let reach = si.shape.radius() + sj.shape.radius() + margin;
+    let start = out.len();
+    // Features of one body farther than this from the other's centre cannot be within reach.
+    let near_j = |p: &Vector| (p - centre_j).norm() <= core_radius_j + reach;
+    let near_i = |p: &Vector| (p - centre_i).norm() <= core_radius_i + reach;
+    let vi: Vec<bool> = si.vertices.iter().map(near_j).collect();
+    let vj: Vec<bool> = sj.vertices.iter().map(near_i).collect();
+    let ei: Vec<bool> = si
+        .shape
+        .edges()
+        .iter()
+        .map(|[a, b]| {
+            point_segment_distance(centre_j, &si.vertices[*a as usize], &si.vertices[*b as usize])
+                <= core_radius_j + reach
+        })
+        .collect();
+    let ej: Vec<bool> = sj
+        .shape
+        .edges()
+        .iter()
+        .map(|[a, b]| {
+            point_segment_distance(centre_i, &sj.vertices[*a as usize], &sj.vertices[*b as usize])
+                <= core_radius_i + reach
+        })
+        .collect();
+    let mut push = |kind, feature_i: usize, feature_j: usize| {
+        out.push(Candidate { kind, feature_i: feature_i as u32, feature_j: feature_j as u32 })
+    };
+    for (a, pa) in si.vertices.iter().enumerate().filter(|(a, _)| vi[*a]) {
+        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
+            if (pa - pb).norm() < reach {
+                push(SubContactKind::VertexVertex, a, b);
+            }
+        }
+        for (e, [b0, b1]) in sj.shape.edges().iter().enumerate().filter(|(e, _)| ej[*e]) {
+            let d = point_segment_distance(pa, &sj.vertices[*b0 as usize], &sj.vertices[*b1 as usize]);
+            if d < reach {
+                push(SubContactKind::VertexEdge, a, e);
+            }
+        }
+    }
+    for (e, [a0, a1]) in si.shape.edges().iter().enumerate().filter(|(e, _)| ei[*e]) {
+        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
+            let d = point_segment_distance(pb, &si.vertices[*a0 as usize], &si.vertices[*a1 as usize]);
+            if d < reach {
+                push(SubContactKind::EdgeVertex, e, b);
+            }
+        }
+        for (f, [b0, b1]) in sj.shape.edges().iter().enumerate().filter(|(f, _)| ej[*f]) {
+            let d = segment_segment_distance(
+                &si.vertices[*a0 as usize],
+                &si.vertices[*a1 as usize],
+                &sj.vertices[*b0 as usize],
+                &sj.vertices[*b1 as usize],
+            );
+            if d < reach {
+                push(SubContactKind::EdgeEdge, e, f);
+            }
+        }
+    }
+    for (a, pa) in si.vertices.iter().enumerate().filter(|(a, _)| vi[*a]) {
+        for f in 0..sj.shape.face_count() {
+            if point_face_distance(pa, sj, f) < reach {
+                push(SubContactKind::VertexFace, a, f);
+            }
+        }
+    }
+    for f in 0..si.shape.face_count() {
+        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
+            if point_face_distance(pb, si, f) < reach {
+                push(SubContactKind::FaceVertex, f, b);
+            }
+        }
+    }
+    out[start..].sort_unstable();
+}
+
+/// Every active sub-contact between two posed shapes, found by testing all feature pairs: the
+/// reference that the Verlet lists of the solver must agree with.
+pub fn all_contacts(si: &PosedShape, sj: &PosedShape) -> Vec<(Candidate, SubContactGeometry)> {
+    let ci = si.vertices.iter().sum::<Vector>() / si.vertices.len() as Real;
+    let cj = sj.vertices.iter().sum::<Vector>() / sj.vertices.len() as Real;
+    let ri = si.vertices.iter().map(|v| (v - ci).norm()).fold(0.0, Real::max);
+    let rj = sj.vertices.iter().map(|v| (v - cj).norm()).fold(0.0, Real::max);
+    let mut cands = Vec::new();
+    candidates(si, &ci, ri, sj, &cj, rj, 0.0, &mut cands);
+    cands.into_iter().filter_map(|c| evaluate(si, sj, c).map(|g| (c, g))).collect()
+}

@@ -1,0 +1,18 @@
+//! Geometry of sphero-polyhedra, knowing nothing of the ECS or of contact laws.
+//!
+//! A sphero-polyhedron is the Minkowski sum of a polyhedral *core* (vertices, edges, convex planar
+//! faces) with a sphere of radius `r`. Its contacts with another one are found by four elementary
+//! tests between the swept spheres of features ([`contact`]): vertex-vertex, vertex-edge,
+//! edge-edge and vertex-face. Every length is in metres.
+
+pub mod contact;
+pub mod mass;
+pub mod math;
+pub mod posed;
+pub mod shape;
+
+pub use contact::{Candidate, SubContactGeometry, SubContactKind};
+pub use mass::MassProperties;
+pub use math::{Real, Rotation, Vector};
+pub use posed::PosedShape;
+pub use shape::{ShapeError, SpheroPolyhedron};
