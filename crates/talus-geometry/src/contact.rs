@@ -296,6 +296,36 @@ pub fn point_face_distance(p: &Vector, s: &PosedShape, f: usize) -> Real {
         .fold(Real::INFINITY, Real::min)
 }
 
+/// Distance (m) from `p` to the core of a posed shape: zero inside a closed core, else the
+/// distance to the nearest face, edge or vertex.
+pub fn point_core_distance(p: &Vector, s: &PosedShape) -> Real {
+    let shape = s.shape;
+    if shape.is_solid() {
+        let inside = (0..shape.face_count()).all(|f| {
+            let a0 = s.vertices[shape.face(f)[0] as usize];
+            (p - a0).dot(&s.face_normals[f]) <= 0.0
+        });
+        if inside {
+            return 0.0;
+        }
+    }
+    let mut d = Real::INFINITY;
+    for f in 0..shape.face_count() {
+        d = d.min(point_face_distance(p, s, f));
+    }
+    for (e, [a, b]) in shape.edges().iter().enumerate() {
+        if shape.edge_faces(e)[0] == NONE {
+            d = d.min(point_segment_distance(p, &s.vertices[*a as usize], &s.vertices[*b as usize]));
+        }
+    }
+    if shape.edges().is_empty() {
+        for v in s.vertices {
+            d = d.min((p - v).norm());
+        }
+    }
+    d
+}
+
 /// Appends to `out` every feature pair of bodies `i` and `j` whose core features are closer than
 /// the sum of the radii plus `margin` (m): the sub-contacts that may become active while neither
 /// body moves by more than `margin / 2`. `centre_i`, `centre_j` and `core_radius_*` bound each

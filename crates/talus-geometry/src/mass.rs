@@ -7,7 +7,7 @@
 //! inside. The distance to the core is 1-Lipschitz, which makes the whole-cell tests exact.
 //! (parry's `RoundShape` mass properties ignore the radius, hence this module.)
 
-use crate::contact::{point_face_distance, point_segment_distance};
+use crate::contact::point_core_distance;
 use crate::math::{Matrix3, Real, Rotation, Vector};
 use crate::posed::PosedBuffers;
 use crate::shape::SpheroPolyhedron;
@@ -21,46 +21,12 @@ pub struct MassProperties {
     pub mass: Real,
     /// Centre of mass in the shape's local frame (m).
     pub centre_of_mass: Vector,
-    /// Principal moments of inertia about the centre of mass (kg m^2), in increasing order.
+    /// Principal moments of inertia about the centre of mass (kg m^2), along the axes of
+    /// `principal_frame` (in increasing order, unless the shape's own axes are already principal).
     pub principal_inertia: Vector,
     /// Rotation from the principal frame to the shape's local frame: column k of its matrix is the
     /// k-th principal axis in local coordinates.
     pub principal_frame: Rotation,
-}
-
-/// Distance (m) from `p` to the core of `shape` (zero inside a solid core).
-pub fn core_distance(shape: &SpheroPolyhedron, posed: &PosedBuffers, p: &Vector) -> Real {
-    let s = posed.view(shape);
-    if shape.face_count() > 0 {
-        if shape.is_solid() {
-            let inside = (0..shape.face_count()).all(|f| {
-                let a0 = s.vertices[shape.face(f)[0] as usize];
-                (p - a0).dot(&s.face_normals[f]) <= 0.0
-            });
-            if inside {
-                return 0.0;
-            }
-        }
-        let mut d = Real::INFINITY;
-        for f in 0..shape.face_count() {
-            d = d.min(point_face_distance(p, &s, f));
-        }
-        // Edges bounding no face still count.
-        for (e, [a, b]) in shape.edges().iter().enumerate() {
-            if shape.edge_faces(e)[0] == crate::shape::NONE {
-                d = d.min(point_segment_distance(p, &s.vertices[*a as usize], &s.vertices[*b as usize]));
-            }
-        }
-        return d;
-    }
-    let mut d = Real::INFINITY;
-    for [a, b] in shape.edges() {
-        d = d.min(point_segment_distance(p, &s.vertices[*a as usize], &s.vertices[*b as usize]));
-    }
-    for v in s.vertices {
-        d = d.min((p - v).norm());
-    }
-    d
 }
 
 #[derive(Default)]
@@ -101,6 +67,8 @@ impl MassProperties {
         let h0 = extent / coarse as Real;
         let depth = ((resolution.max(coarse) as Real / coarse as Real).log2().ceil()) as u32;
         let n = ((hi - lo) / h0).map(|x| x.ceil().max(1.0) as u32);
+        // Centre the grid on the bounding box, so that a symmetric shape is sampled symmetrically.
+        let lo = (lo + hi) * 0.5 - n.map(|k| k as Real) * (h0 * 0.5);
         let mut acc = Moments::default();
         for i in 0..n.x {
             for j in 0..n.y {
@@ -115,6 +83,20 @@ impl MassProperties {
         // Inertia tensor about the centre of mass from the second moments: I = tr(S) 1 - S.
         let s = acc.m2 - com * com.transpose() * volume;
         let inertia = (Matrix3::identity() * s.trace() - s) * density;
+        let scale = inertia.trace();
+        let off_diagonal = inertia[(0, 1)].abs() + inertia[(0, 2)].abs() + inertia[(1, 2)].abs();
+        let com = if com.norm() < 1e-9 * extent { Vector::zeros() } else { com };
+        if off_diagonal < 1e-9 * scale {
+            // Already principal (a box, a sphere): keep the shape's own axes, sorted or not,
+            // rather than an eigen-solver's frame that differs from them by round-off.
+            return MassProperties {
+                volume,
+                mass: volume * density,
+                centre_of_mass: com,
+                principal_inertia: inertia.diagonal(),
+                principal_frame: Rotation::identity(),
+            };
+        }
         let eig = inertia.symmetric_eigen();
         let mut order = [0usize, 1, 2];
         order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
@@ -150,7 +132,7 @@ fn refine(
     depth: u32,
     acc: &mut Moments,
 ) {
-    let d = core_distance(shape, posed, c) - r; // signed distance to the rounded surface
+    let d = point_core_distance(c, &posed.view(shape)) - r; // signed distance to the rounded surface
     let half_diag = h * 0.5 * 3f64.sqrt();
     if d <= -half_diag {
         acc.add_cube(c, h, 1.0);
@@ -208,5 +190,18 @@ mod tests {
         for k in 0..3 {
             assert_relative_eq!(mp.principal_inertia[k], i, max_relative = 1e-3);
         }
+    }
+}
+
+#[cfg(test)]
+mod frame_tests {
+    use super::*;
+
+    #[test]
+    fn box_keeps_its_own_axes() {
+        let b = SpheroPolyhedron::rounded_box(Vector::new(0.031, 0.015, 0.008), 0.001).unwrap();
+        let mp = MassProperties::integrate(&b, 1700.0, 128);
+        assert_eq!(mp.principal_frame, Rotation::identity());
+        assert_eq!(mp.centre_of_mass, Vector::zeros());
     }
 }

@@ -1,0 +1,28 @@
+//! The talus engine: bodies, supports and sub-contacts as ECS entities (hecs), a velocity-Verlet
+//! step over sphero-polyhedra, contact laws and observers as plugins (inventory), and an energy
+//! ledger that closes the budget: potential + kinetic + stored elastic + dissipated = initial.
+//!
+//! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
+//! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
+//! [`observer::ObserverPlugin`] with `inventory::submit!`.
+
+pub mod components;
+pub mod energy;
+pub mod law;
+pub mod observer;
+pub mod output;
+pub mod params;
+pub mod simulation;
+mod verlet;
+
+pub use components::*;
+pub use energy::{EnergyBudget, EnergyLedger};
+pub use law::{ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse, ContactState};
+pub use observer::{Observer, ObserverPlugin, StepView};
+pub use params::{Domain, ParamSpec, Params};
+pub use simulation::{Simulation, SimulationError, SolverSettings};
+pub use talus_geometry as geometry;
+pub use talus_geometry::{Real, Rotation, Vector};
+
+/// Re-exported so that plugin crates register with the same `inventory` as the core.
+pub use inventory;

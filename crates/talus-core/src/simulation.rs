@@ -1,0 +1,593 @@
+//! The simulation: an ECS world and the solver that advances it.
+//!
+//! The world (hecs) is the source of truth between calls: [`Simulation::advance`] reads every
+//! body's pose, velocity and contact force from it, runs the steps on dense arrays, and writes
+//! them back, with the active sub-contacts mirrored as [`SubContact`] entities.
+//!
+//! One step (velocity-Verlet, forces `F_n` known from the previous step):
+//! 1. half kick `v += (F_n/m + g) dt/2`, `L += T_n dt/2`; drift `x += v dt`, and the orientation
+//!    turned by the angular velocity `I^-1 L` taken at mid-rotation (second order);
+//! 2. world-frame vertices and normals of every body, once;
+//! 3. Verlet list rebuilt if some body moved by more than half the margin;
+//! 4. contact forces `F_{n+1}` from the laws, at the mid-step velocities;
+//! 5. reduction onto bodies in a fixed order; second half kick; energy booked.
+
+use crate::components::*;
+use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
+use crate::law::ContactLaw;
+use crate::observer::{Observer, StepView, SubContactView};
+use crate::verlet::{max_displacement, BodyState, ContactTable, EvalContext, Features, LawEntry, ShapeEntry};
+use crate::{Real, Rotation, Vector};
+use hecs::Entity;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+use talus_geometry::SpheroPolyhedron;
+
+/// Settings of the solver (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverSettings {
+    /// Time step (s).
+    pub dt: Real,
+    /// Gravitational acceleration (m/s^2), world frame.
+    pub gravity: Vector,
+    /// Verlet-list margin (m): feature pairs closer than the sum of radii plus this are listed;
+    /// the list is rebuilt when some body has moved by half of it. Larger margins rebuild less
+    /// often but evaluate more candidates.
+    pub verlet_margin: Real,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings { dt: 1e-5, gravity: Vector::new(0.0, -9.81, 0.0), verlet_margin: 5e-4 }
+    }
+}
+
+/// Why the solver refuses to run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimulationError {
+    /// The time step exceeds the critical one (both in s).
+    TimeStepTooLarge { dt: Real, critical: Real },
+    /// A setting is outside its domain.
+    BadSetting(String),
+    /// An observer failed to write its output.
+    Output(String),
+}
+
+impl std::fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimulationError::TimeStepTooLarge { dt, critical } => write!(
+                f,
+                "time step dt = {dt:e} s is above the critical step {critical:e} s of the stiffest \
+                 contact on the lightest body: velocity-Verlet would be unstable"
+            ),
+            SimulationError::BadSetting(s) => write!(f, "{s}"),
+            SimulationError::Output(s) => write!(f, "output failed: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+/// Wall-clock time spent in each phase of the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Verlet-list rebuilds.
+    pub rebuild: Duration,
+    /// Contact detection and laws, reduction onto bodies.
+    pub contacts: Duration,
+    /// Integration and posing of the bodies.
+    pub integration: Duration,
+    /// Observers' per-step hooks and samples.
+    pub observers: Duration,
+}
+
+/// The solver's state: dense arrays mirrored from the world.
+pub(crate) struct Solver {
+    pub settings: SolverSettings,
+    pub time: Real,
+    pub steps: u64,
+    pub shapes: Vec<ShapeEntry>,
+    pub materials: Vec<String>,
+    pub laws: Vec<LawEntry>,
+    /// Law index for each material class.
+    pub class_law: Vec<Option<u16>>,
+    /// Entity of each dense body index.
+    pub order: Vec<Entity>,
+    pub bodies: Vec<BodyState>,
+    pub feats: Features,
+    pub table: ContactTable,
+    pub ledger: EnergyLedger,
+    /// Bodies were added or removed in the world since the arrays were laid out.
+    pub structure_dirty: bool,
+    pub list_valid: bool,
+    pub despawn: Vec<Entity>,
+    pub rebuilds: u64,
+    pub times: PhaseTimes,
+}
+
+impl Solver {
+    pub(crate) fn sub_contact_views(&self) -> impl Iterator<Item = SubContactView> + '_ {
+        self.table.views()
+    }
+    pub(crate) fn position(&self, i: u32) -> Vector {
+        self.bodies[i as usize].pos
+    }
+}
+
+/// A DEM simulation: the ECS world of bodies, supports and sub-contacts, and its solver.
+pub struct Simulation {
+    world: hecs::World,
+    solver: Solver,
+}
+
+impl Simulation {
+    /// An empty simulation with the given settings and material names (contact laws are set per
+    /// pair of materials).
+    pub fn new(settings: SolverSettings, materials: Vec<String>) -> Result<Self, SimulationError> {
+        if !(settings.dt > 0.0 && settings.dt.is_finite()) {
+            return Err(SimulationError::BadSetting(format!("dt must be > 0 s, got {}", settings.dt)));
+        }
+        if !(settings.verlet_margin > 0.0 && settings.verlet_margin.is_finite()) {
+            return Err(SimulationError::BadSetting(format!(
+                "verlet_margin must be > 0 m, got {}",
+                settings.verlet_margin
+            )));
+        }
+        if materials.is_empty() || materials.len() > u16::MAX as usize {
+            return Err(SimulationError::BadSetting("between 1 and 65535 materials are needed".into()));
+        }
+        let n = materials.len();
+        Ok(Simulation {
+            world: hecs::World::new(),
+            solver: Solver {
+                settings,
+                time: 0.0,
+                steps: 0,
+                shapes: Vec::new(),
+                ledger: EnergyLedger::new(n),
+                class_law: vec![None; n * n],
+                materials,
+                laws: Vec::new(),
+                order: Vec::new(),
+                bodies: Vec::new(),
+                feats: Features::default(),
+                table: ContactTable::default(),
+                structure_dirty: true,
+                list_valid: false,
+                despawn: Vec::new(),
+                rebuilds: 0,
+                times: PhaseTimes::default(),
+            },
+        })
+    }
+
+    /// Adds a shape to the shape table. Shapes of free bodies must be given in their principal
+    /// frame (centre of mass at the origin, axes along the principal axes of inertia).
+    pub fn add_shape(&mut self, shape: SpheroPolyhedron) -> ShapeRef {
+        self.solver.shapes.push(ShapeEntry::new(shape));
+        ShapeRef(self.solver.shapes.len() as u32 - 1)
+    }
+
+    /// The shape behind a [`ShapeRef`].
+    pub fn shape(&self, s: ShapeRef) -> &SpheroPolyhedron {
+        &self.solver.shapes[s.0 as usize].shape
+    }
+
+    /// Number of shapes in the table.
+    pub fn shape_count(&self) -> usize {
+        self.solver.shapes.len()
+    }
+
+    /// Spawns a free body (a brick) and returns its entity.
+    pub fn spawn_body(
+        &mut self,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        inertia: Inertia,
+    ) -> Entity {
+        self.solver.structure_dirty = true;
+        self.world.spawn((pose, velocity, inertia, shape, Material(material), ContactForce::default()))
+    }
+
+    /// Spawns a support moving at the constant `velocity` (zero for a fixed board), removed at
+    /// time `removed_at` (s) if given.
+    pub fn spawn_support(
+        &mut self,
+        name: &str,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        removed_at: Option<Real>,
+    ) -> Entity {
+        self.solver.structure_dirty = true;
+        self.world.spawn((
+            pose,
+            velocity,
+            Support { removed_at },
+            Name(name.to_string()),
+            shape,
+            Material(material),
+            ContactForce::default(),
+        ))
+    }
+
+    /// Removes a body or support now; its sub-contacts end and their stored energy is booked as
+    /// dissipated.
+    pub fn remove(&mut self, e: Entity) -> bool {
+        self.solver.structure_dirty = true;
+        self.world.despawn(e).is_ok()
+    }
+
+    /// Sets the contact law between materials `a` and `b`.
+    pub fn set_law(&mut self, a: u16, b: u16, name: &str, law: Box<dyn ContactLaw>, share_stiffness: bool) {
+        let class = self.solver.ledger.class(a, b);
+        self.solver.laws.push(LawEntry { law, name: name.to_string(), share_stiffness });
+        self.solver.class_law[class] = Some(self.solver.laws.len() as u16 - 1);
+        self.solver.list_valid = false;
+    }
+
+    /// The law set between materials `a` and `b`, by name.
+    pub fn law_name(&self, a: u16, b: u16) -> Option<&str> {
+        let class = self.solver.ledger.class(a, b);
+        self.solver.class_law[class].map(|l| self.solver.laws[l as usize].name.as_str())
+    }
+
+    /// The ECS world (read).
+    pub fn world(&self) -> &hecs::World {
+        &self.world
+    }
+
+    /// The ECS world (write). Edits of poses and velocities are read at the next
+    /// [`Simulation::advance`]; spawning or despawning bodies re-lays the solver's arrays.
+    /// Sub-contact entities are a mirror: editing them has no effect.
+    pub fn world_mut(&mut self) -> &mut hecs::World {
+        self.solver.structure_dirty = true;
+        &mut self.world
+    }
+
+    /// Settings of the solver.
+    pub fn settings(&self) -> &SolverSettings {
+        &self.solver.settings
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> Real {
+        self.solver.time
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> u64 {
+        self.solver.steps
+    }
+
+    /// Material names.
+    pub fn materials(&self) -> &[String] {
+        &self.solver.materials
+    }
+
+    /// The dissipation ledger.
+    pub fn ledger(&self) -> &EnergyLedger {
+        &self.solver.ledger
+    }
+
+    /// Entity of the body with dense index `i` (as in observer views), after a synchronisation.
+    pub fn entity_of(&self, i: u32) -> Entity {
+        self.solver.order[i as usize]
+    }
+
+    /// Number of Verlet-list rebuilds so far.
+    pub fn list_rebuilds(&self) -> u64 {
+        self.solver.rebuilds
+    }
+
+    /// Wall-clock time per phase so far.
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.solver.times
+    }
+
+    /// Candidate and active sub-contacts in the Verlet list.
+    pub fn subcontact_counts(&self) -> (usize, usize) {
+        let t = &self.solver.table;
+        (t.slots.len(), t.slots.iter().filter(|s| s.active).count())
+    }
+
+    /// Body pairs in the Verlet list.
+    pub fn pair_count(&self) -> usize {
+        self.solver.table.pairs.len()
+    }
+
+    /// Critical time step (s) of velocity-Verlet: `2 / omega_max`, where `omega_max` bounds the
+    /// fastest contact mode of any free body: four points of the stiffest law in parallel, in
+    /// translation (`sqrt(4k/m)`) and in rotation (`sqrt(4k rho^2 / I_min)`, `rho` the body's
+    /// bounding radius). `None` without free body or law.
+    pub fn critical_time_step(&self) -> Option<Real> {
+        let k = self.solver.laws.iter().map(|l| l.law.max_stiffness()).fold(0.0, Real::max);
+        if k <= 0.0 {
+            return None;
+        }
+        let mut omega: Real = 0.0;
+        for (inertia, shape) in self.world.query::<(&Inertia, &ShapeRef)>().iter() {
+            let rho = self.solver.shapes[shape.0 as usize].shape.bounding_radius();
+            let i_min = inertia.principal.min();
+            omega = omega.max((4.0 * k / inertia.mass).sqrt());
+            if i_min > 0.0 {
+                omega = omega.max((4.0 * k * rho * rho / i_min).sqrt());
+            }
+        }
+        (omega > 0.0).then(|| 2.0 / omega)
+    }
+
+    /// Refuses a time step above the critical one.
+    pub fn check_time_step(&self) -> Result<(), SimulationError> {
+        match self.critical_time_step() {
+            Some(c) if self.solver.settings.dt > c => {
+                Err(SimulationError::TimeStepTooLarge { dt: self.solver.settings.dt, critical: c })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Advances by `steps` time steps, calling the per-step hooks of `observers`, then
+    /// synchronises the world. Supports whose removal time comes are removed on the way.
+    pub fn advance(&mut self, steps: u64, observers: &mut [Box<dyn Observer>]) {
+        self.gather();
+        let every: Vec<usize> = (0..observers.len()).filter(|&k| observers[k].every_step()).collect();
+        for _ in 0..steps {
+            if self.remove_due_supports() {
+                self.gather();
+            }
+            self.step();
+            if !every.is_empty() {
+                let t0 = Instant::now();
+                let view = StepView { time: self.solver.time, dt: self.solver.settings.dt, sim: &self.solver };
+                for &k in &every {
+                    observers[k].after_step(&view);
+                }
+                self.solver.times.observers += t0.elapsed();
+            }
+        }
+        self.scatter();
+    }
+
+    /// Despawns supports whose removal time has come (within half a step); true if any.
+    fn remove_due_supports(&mut self) -> bool {
+        let t = self.solver.time + 0.5 * self.solver.settings.dt;
+        let due: Vec<Entity> = self
+            .world
+            .query::<(Entity, &Support)>()
+            .iter()
+            .filter(|(_, s)| s.removed_at.is_some_and(|r| r <= t))
+            .map(|(e, _)| e)
+            .collect();
+        if due.is_empty() {
+            return false;
+        }
+        self.scatter();
+        for e in due {
+            self.remove(e);
+        }
+        true
+    }
+
+    /// Reads the world into the dense arrays (re-laying them out after a structural change).
+    fn gather(&mut self) {
+        let s = &mut self.solver;
+        if s.structure_dirty {
+            // Keep the order of surviving bodies; append new ones in entity order.
+            let mut alive: Vec<Entity> = self
+                .world
+                .query::<(Entity, &Pose, &ShapeRef, &Material)>()
+                .iter()
+                .map(|(e, ..)| e)
+                .collect();
+            alive.sort_by_key(|e| e.to_bits());
+            let mut map = vec![None; s.order.len()];
+            let mut order = Vec::with_capacity(alive.len());
+            for (old, e) in s.order.iter().enumerate() {
+                if alive.binary_search_by_key(&e.to_bits(), |a| a.to_bits()).is_ok() {
+                    map[old] = Some(order.len() as u32);
+                    order.push(*e);
+                }
+            }
+            let mut known: Vec<u64> = order.iter().map(|e| e.to_bits().get()).collect();
+            known.sort_unstable();
+            for e in alive {
+                if known.binary_search(&e.to_bits().get()).is_err() {
+                    order.push(e);
+                }
+            }
+            s.table.renumber(&map, &mut s.ledger, &mut s.despawn);
+            s.bodies = order.iter().map(|&e| body_state(&self.world, e)).collect();
+            s.order = order;
+            s.feats = Features::layout(&s.bodies, &s.shapes);
+            s.structure_dirty = false;
+            s.list_valid = false;
+        } else {
+            for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
+                let fresh = body_state(&self.world, e);
+                (b.pos, b.rot, b.vel, b.angvel, b.angmom, b.force, b.torque) =
+                    (fresh.pos, fresh.rot, fresh.vel, fresh.angvel, fresh.angmom, fresh.force, fresh.torque);
+            }
+        }
+    }
+
+    /// Writes the dense arrays back into the world and mirrors the sub-contacts.
+    fn scatter(&mut self) {
+        let s = &mut self.solver;
+        for (b, &e) in s.bodies.iter().zip(&s.order) {
+            let mut q = self.world.query_one::<(&mut Pose, &mut Velocity, &mut ContactForce)>(e);
+            {
+                if let Ok((pose, vel, cf)) = q.get() {
+                    *pose = Pose { position: b.pos, orientation: b.rot };
+                    *vel = Velocity { linear: b.vel, angular: b.angvel };
+                    *cf = ContactForce { force: b.force, torque: b.torque };
+                }
+            }
+        }
+        for e in s.despawn.drain(..) {
+            let _ = self.world.despawn(e);
+        }
+        for p in &s.table.pairs {
+            for slot in &mut s.table.slots[p.start as usize..p.end as usize] {
+                if slot.active {
+                    let c = SubContact {
+                        body_i: s.order[p.i as usize],
+                        body_j: s.order[p.j as usize],
+                        candidate: slot.cand,
+                        point: slot.point,
+                        normal: slot.state.normal,
+                        overlap: slot.overlap,
+                        normal_force: slot.state.normal_force,
+                        tangential_force: slot.state.tangential_force,
+                    };
+                    match slot.entity {
+                        Some(e) => {
+                            if let Ok(mut sc) = self.world.get::<&mut SubContact>(e) {
+                                *sc = c;
+                            }
+                        }
+                        None => slot.entity = Some(self.world.spawn((c,))),
+                    }
+                } else if let Some(e) = slot.entity.take() {
+                    let _ = self.world.despawn(e);
+                }
+            }
+        }
+    }
+
+    /// One velocity-Verlet step on the dense arrays.
+    fn step(&mut self) {
+        let s = &mut self.solver;
+        let dt = s.settings.dt;
+        let g = s.settings.gravity;
+        let t0 = Instant::now();
+        s.bodies.par_iter_mut().for_each(|b| {
+            if b.support {
+                b.pos += b.vel * dt;
+                b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
+                return;
+            }
+            b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+            b.angmom += b.torque * (0.5 * dt);
+            b.pos += b.vel * dt;
+            // Orientation: turn by the angular velocity at mid-rotation, for second order.
+            let w0 = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+            let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
+            let wm = BodyState::apply_inv_inertia(&mid, &b.inv_inertia, &b.angmom);
+            b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
+            b.rot.renormalize();
+            b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+        });
+        s.feats.pose_all(&s.bodies, &s.shapes);
+        s.times.integration += t0.elapsed();
+
+        let t1 = Instant::now();
+        if !s.list_valid || max_displacement(&s.bodies, &s.shapes) > 0.5 * s.settings.verlet_margin {
+            s.table.rebuild(
+                &mut s.bodies,
+                &s.feats,
+                &s.shapes,
+                &s.class_law,
+                &s.ledger,
+                s.settings.verlet_margin,
+                &mut s.despawn,
+            );
+            s.list_valid = true;
+            s.rebuilds += 1;
+        }
+        let t2 = Instant::now();
+        s.times.rebuild += t2 - t1;
+
+        let ctx = EvalContext { bodies: &s.bodies, feats: &s.feats, shapes: &s.shapes, laws: &s.laws, dt };
+        s.table.evaluate(&ctx, s.ledger.class_count());
+        s.table.reduce_onto(&mut s.bodies);
+        s.table.book(&mut s.ledger);
+        let t3 = Instant::now();
+        s.times.contacts += t3 - t2;
+
+        s.bodies.par_iter_mut().filter(|b| !b.support).for_each(|b| {
+            b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+            b.angmom += b.torque * (0.5 * dt);
+            b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+        });
+        s.times.integration += t3.elapsed();
+        s.steps += 1;
+        s.time = s.steps as Real * dt;
+    }
+
+    /// The energy budget now (J), from the world as last synchronised.
+    pub fn budget(&self) -> EnergyBudget {
+        let g = self.solver.settings.gravity;
+        let (mut potential, mut kinetic, mut rotation) = (0.0, [0.0; 3], 0.0);
+        for (pose, vel, inertia) in self.world.query::<(&Pose, &Velocity, &Inertia)>().iter() {
+            potential -= inertia.mass * g.dot(&pose.position);
+            for k in 0..3 {
+                kinetic[k] += 0.5 * inertia.mass * vel.linear[k] * vel.linear[k];
+            }
+            let w = pose.orientation.inverse() * vel.angular;
+            rotation += 0.5 * w.dot(&inertia.principal.component_mul(&w));
+        }
+        let ledger = &self.solver.ledger;
+        let m = &self.solver.materials;
+        let mut dissipation = Vec::new();
+        for a in 0..m.len() as u16 {
+            for b in a..m.len() as u16 {
+                if self.solver.class_law[ledger.class(a, b)].is_some() {
+                    dissipation.push(PairDissipation {
+                        materials: [m[a as usize].clone(), m[b as usize].clone()],
+                        normal: ledger.dissipated(a, b, crate::energy::Mechanism::Normal),
+                        friction: ledger.dissipated(a, b, crate::energy::Mechanism::Friction),
+                    });
+                }
+            }
+        }
+        EnergyBudget {
+            time: self.solver.time,
+            potential,
+            kinetic,
+            kinetic_rotation: rotation,
+            stored_elastic: self.solver.table.stored_energy(),
+            dissipation,
+        }
+    }
+}
+
+/// The solver's view of one entity.
+fn body_state(world: &hecs::World, e: Entity) -> BodyState {
+    let pose = *world.get::<&Pose>(e).expect("body has a Pose");
+    let vel = world.get::<&Velocity>(e).map(|v| *v).unwrap_or_default();
+    let shape = world.get::<&ShapeRef>(e).expect("body has a ShapeRef").0;
+    let material = world.get::<&Material>(e).expect("body has a Material").0;
+    let cf = world.get::<&ContactForce>(e).map(|c| *c).unwrap_or_default();
+    let inertia = world.get::<&Inertia>(e).ok().map(|i| *i);
+    let support = inertia.is_none();
+    let (mass, inv_mass, inv_inertia) = match inertia {
+        Some(i) => (i.mass, 1.0 / i.mass, i.principal.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 })),
+        None => (Real::INFINITY, 0.0, Vector::zeros()),
+    };
+    let angmom = match inertia {
+        Some(i) => pose.orientation * i.principal.component_mul(&(pose.orientation.inverse() * vel.angular)),
+        None => Vector::zeros(),
+    };
+    BodyState {
+        pos: pose.position,
+        rot: pose.orientation,
+        vel: vel.linear,
+        angvel: vel.angular,
+        angmom,
+        force: cf.force,
+        torque: cf.torque,
+        mass,
+        inv_mass,
+        inv_inertia,
+        shape,
+        material,
+        support,
+        pos0: pose.position,
+        rot0: pose.orientation,
+    }
+}

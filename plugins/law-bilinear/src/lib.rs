@@ -1,0 +1,171 @@
+//! The contact law of Richefeu et al. (2012) and Mollon et al. (2012), used in the paper.
+//!
+//! Normal: while the overlap `h` grows the force grows by `kn dh` (incremental loading); while it
+//! shrinks the force is `en2 kn h`, a line through the origin, so that at the turning point the
+//! force drops. Loading to `h_m` stores `kn h_m^2 / 2` and unloading returns `en2 kn h_m^2 / 2`:
+//! `en2` is the ratio of returned to stored work and the rebound speed is `sqrt(en2)` times the
+//! impact speed. No viscosity, no global damping.
+//!
+//! Tangential: an incremental elastic spring `kt` on the relative tangential displacement since
+//! the onset, capped by Coulomb at `mu fn`; the stored force is turned with the contact frame as the
+//! normal turns (its magnitude kept).
+//!
+//! Energy: the work of the bodies on the contact over a step is the trapezoid of the forces times
+//! the displacement; the stored energy is what a full unloading would return, `(en2 kn h)^2 /
+//! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
+
+use talus_core::law::{trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse, ContactState};
+use talus_core::params::{Domain, ParamSpec, Params};
+use talus_core::{Real, Vector};
+
+/// Parameters of the bilinear law, SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bilinear {
+    /// Normal loading stiffness (N/m), per sub-contact point.
+    pub kn: Real,
+    /// Energy restitution: unloading stiffness over loading stiffness, in (0, 1].
+    pub en2: Real,
+    /// Tangential stiffness over normal stiffness.
+    pub kt_over_kn: Real,
+    /// Coulomb friction coefficient.
+    pub mu: Real,
+}
+
+/// Parameter declarations of the bilinear law.
+pub const PARAMS: &[ParamSpec] = &[
+    ParamSpec { name: "kn", unit: "N/m", meaning: "normal loading stiffness per point", domain: Domain::POSITIVE, default: None },
+    ParamSpec {
+        name: "en2",
+        unit: "1",
+        meaning: "energy restitution: unloading / loading stiffness (rebound speed = sqrt(en2) impact speed)",
+        domain: Domain::UNIT_OPEN_CLOSED,
+        default: None,
+    },
+    ParamSpec { name: "kt_over_kn", unit: "1", meaning: "tangential / normal stiffness", domain: Domain::POSITIVE, default: None },
+    ParamSpec { name: "mu", unit: "1", meaning: "Coulomb friction coefficient", domain: Domain::NON_NEGATIVE, default: None },
+];
+
+impl Bilinear {
+    /// Builds the law from checked parameters.
+    pub fn from_params(p: &Params) -> Self {
+        Bilinear { kn: p.get("kn"), en2: p.get("en2"), kt_over_kn: p.get("kt_over_kn"), mu: p.get("mu") }
+    }
+}
+
+/// Turns a stored tangential force into the tangent plane of the new normal, keeping its size.
+pub fn rotate_into_plane(ft: Vector, normal: &Vector) -> Vector {
+    let mag = ft.norm();
+    if mag == 0.0 {
+        return ft;
+    }
+    let projected = ft - normal * normal.dot(&ft);
+    let pn = projected.norm();
+    if pn > 0.0 {
+        projected * (mag / pn)
+    } else {
+        Vector::zeros()
+    }
+}
+
+impl ContactLaw for Bilinear {
+    fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
+        let kn = self.kn * kin.stiffness_share;
+        let kt = self.kt_over_kn * kn;
+        let n = kin.normal;
+        let h = kin.overlap;
+
+        // Normal: incremental loading, unloading on the line en2 kn h.
+        let dh = h - st.overlap;
+        let fn_prev = st.normal_force;
+        let fn_new = if dh >= 0.0 { fn_prev + kn * dh } else { fn_prev.min(self.en2 * kn * h) };
+        let on_unloading_line = fn_new.min(self.en2 * kn * h);
+        let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
+        let dissipated_normal = trapezoid_work(fn_prev, fn_new, dh) - (stored_n - st.stored_normal);
+
+        // Tangential: spring turned with the frame, incremented, capped by Coulomb.
+        let ft_prev = rotate_into_plane(st.tangential_force, &n);
+        let v = kin.relative_velocity;
+        let ds = (v - n * n.dot(&v)) * kin.dt;
+        let trial = ft_prev - ds * kt;
+        let cap = self.mu * fn_new;
+        let t = trial.norm();
+        let ft_new = if t > cap { trial * (cap / t) } else { trial };
+        let stored_t = ft_new.norm_squared() / (2.0 * kt);
+        let work_t = -0.5 * (ft_prev + ft_new).dot(&ds);
+        let dissipated_friction = work_t - (stored_t - st.stored_tangential);
+
+        *st = ContactState {
+            overlap: h,
+            normal: n,
+            normal_force: fn_new,
+            tangential_force: ft_new,
+            extra: st.extra,
+            stored_normal: stored_n,
+            stored_tangential: stored_t,
+        };
+        ContactResponse { force: n * fn_new + ft_new, dissipated_normal, dissipated_friction }
+    }
+
+    fn max_stiffness(&self) -> Real {
+        self.kn
+    }
+}
+
+talus_core::inventory::submit! {
+    ContactLawPlugin {
+        name: "bilinear",
+        summary: "the paper's law (Richefeu et al. 2012): loading kn, unloading on en2 kn h, \
+                  tangential spring kt = kt_over_kn kn capped by mu fn",
+        params: PARAMS,
+        build: |p| Ok(Box::new(Bilinear::from_params(p))),
+    }
+}
+
+/// Call once from the aggregator so that the linker keeps this crate's registration.
+pub fn link() {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kin(h: Real, vn: Real) -> ContactKinematics {
+        ContactKinematics {
+            overlap: h,
+            normal: Vector::y(),
+            relative_velocity: Vector::new(0.0, vn, 0.0),
+            dt: 1e-5,
+            effective_mass: 1.0,
+            radii: [0.001, 0.001],
+            stiffness_share: 1.0,
+        }
+    }
+
+    /// A load-unload cycle driven by hand: returned / stored work is en2, and the dissipated
+    /// energy is the difference, (1 - en2) kn h_m^2 / 2.
+    #[test]
+    fn cycle_returns_en2_of_the_work() {
+        let law = Bilinear { kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46 };
+        let mut st = ContactState::default();
+        let (n, hm) = (1000, 1e-4);
+        let (mut work_in, mut dissipated) = (0.0, 0.0);
+        let mut f_prev = 0.0;
+        for k in 1..=n {
+            let h = hm * k as Real / n as Real;
+            let r = law.respond(&kin(h, -1.0), &mut st);
+            work_in += 0.5 * (f_prev + r.force.y) * hm / n as Real;
+            f_prev = r.force.y;
+            dissipated += r.dissipated_normal;
+        }
+        let mut work_out = 0.0;
+        for k in (0..n).rev() {
+            let h = hm * k as Real / n as Real;
+            let r = if h > 0.0 { law.respond(&kin(h, 1.0), &mut st).force.y } else { 0.0 };
+            work_out += 0.5 * (f_prev + r) * hm / n as Real;
+            f_prev = r;
+        }
+        let stored = 0.5 * 1e5 * hm * hm;
+        assert!((work_in - stored).abs() < 1e-9 * stored);
+        assert!((work_out / work_in - 0.53).abs() < 2e-3, "{}", work_out / work_in);
+        assert!((dissipated - 0.47 * stored).abs() < 1e-9 * stored);
+    }
+}

@@ -1,0 +1,97 @@
+//! The energy budget observer: one CSV row per output time with the potential energy, the kinetic
+//! energy along x, y, z and in rotation, the elastic energy stored in the contacts, the cumulative
+//! dissipation per material pair and mechanism, and the balance error (all in J).
+//!
+//! Writes `energy.csv` in the run folder, rewritten atomically at every sample so that the file
+//! is complete whenever the run stops.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use talus_core::observer::{Observer, ObserverPlugin};
+use talus_core::output::write_atomic;
+use talus_core::{EnergyBudget, Real, Simulation};
+
+/// Accumulates the budget rows of a run.
+#[derive(Debug, Default)]
+pub struct EnergyObserver {
+    path: Option<PathBuf>,
+    csv: String,
+    initial_total: Option<Real>,
+    initial_potential: Real,
+    /// The largest |balance error| seen, as a fraction of the initial potential energy
+    /// measured from the lowest body position reached (the energy available to dissipate).
+    worst: Real,
+}
+
+/// Column names of the CSV for a budget (the dissipation columns depend on the materials).
+pub fn header(b: &EnergyBudget) -> String {
+    let mut h = String::from(
+        "time_s,potential_J,kinetic_x_J,kinetic_y_J,kinetic_z_J,kinetic_rotation_J,stored_elastic_J",
+    );
+    for d in &b.dissipation {
+        let _ = write!(h, ",dissipated_normal_{0}_{1}_J,dissipated_friction_{0}_{1}_J", d.materials[0], d.materials[1]);
+    }
+    h.push_str(",dissipated_total_J,balance_error_J\n");
+    h
+}
+
+impl EnergyObserver {
+    fn row(&mut self, b: &EnergyBudget) {
+        let total = b.total();
+        let initial = *self.initial_total.get_or_insert(total);
+        let _ = write!(
+            self.csv,
+            "{:.6},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            b.time, b.potential, b.kinetic[0], b.kinetic[1], b.kinetic[2], b.kinetic_rotation, b.stored_elastic
+        );
+        for d in &b.dissipation {
+            let _ = write!(self.csv, ",{:.9e},{:.9e}", d.normal, d.friction);
+        }
+        let _ = writeln!(self.csv, ",{:.9e},{:.9e}", b.dissipated(), total - initial);
+        let _ = self.initial_potential;
+        self.worst = self.worst.max((total - initial).abs());
+    }
+
+    /// Largest |total - initial total| seen so far (J).
+    pub fn worst_balance_error(&self) -> Real {
+        self.worst
+    }
+}
+
+impl Observer for EnergyObserver {
+    fn start(&mut self, sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
+        let b = sim.budget();
+        self.csv = header(&b);
+        self.initial_potential = b.potential;
+        self.path = Some(out_dir.join("energy.csv"));
+        self.row(&b);
+        self.flush()
+    }
+
+    fn sample(&mut self, sim: &Simulation) -> std::io::Result<()> {
+        self.row(&sim.budget());
+        self.flush()
+    }
+}
+
+impl EnergyObserver {
+    fn flush(&self) -> std::io::Result<()> {
+        match &self.path {
+            Some(p) => write_atomic(p, self.csv.as_bytes()),
+            None => Ok(()),
+        }
+    }
+}
+
+talus_core::inventory::submit! {
+    ObserverPlugin {
+        name: "energy",
+        summary: "energy budget over time (potential, kinetic x/y/z/rotation, stored elastic, \
+                  dissipation per mechanism and material pair, balance error) -> energy.csv",
+        params: &[],
+        build: |_| Ok(Box::new(EnergyObserver::default())),
+    }
+}
+
+/// Call once from the aggregator so that the linker keeps this crate's registration.
+pub fn link() {}

@@ -1,0 +1,9 @@
+//! The list of plugins built into talus. A plugin crate that no code names is dropped by the
+//! linker together with its registrations: adding a plugin is one dependency line in this crate's
+//! `Cargo.toml` and one line below.
+
+/// Makes sure every plugin below is linked; call it once before reading the registries.
+pub fn link() {
+    talus_law_bilinear::link();
+    talus_obs_energy::link();
+}

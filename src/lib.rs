@@ -1,0 +1,1 @@
+//! Shared helpers of the validation suite in `tests/`: small scenes built in code.
