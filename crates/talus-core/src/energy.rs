@@ -28,7 +28,10 @@ pub struct EnergyLedger {
 impl EnergyLedger {
     /// An empty ledger for `materials` materials.
     pub fn new(materials: usize) -> Self {
-        EnergyLedger { materials, dissipated: vec![[0.0; 2]; materials * materials] }
+        EnergyLedger {
+            materials,
+            dissipated: vec![[0.0; 2]; materials * materials],
+        }
     }
 
     /// Index of the unordered material pair `(a, b)`: the pair's class.

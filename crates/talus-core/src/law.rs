@@ -107,10 +107,16 @@ pub fn contact_laws() -> Vec<&'static ContactLawPlugin> {
 /// The registered law called `name`, or an error that lists the known ones.
 pub fn find_law(name: &str) -> Result<&'static ContactLawPlugin, String> {
     let laws = contact_laws();
-    laws.iter().find(|p| p.name == name).copied().ok_or_else(|| {
-        let known: Vec<_> = laws.iter().map(|p| p.name).collect();
-        format!("unknown contact law `{name}`; known laws: {}", known.join(", "))
-    })
+    laws.iter()
+        .find(|p| p.name == name)
+        .copied()
+        .ok_or_else(|| {
+            let known: Vec<_> = laws.iter().map(|p| p.name).collect();
+            format!(
+                "unknown contact law `{name}`; known laws: {}",
+                known.join(", ")
+            )
+        })
 }
 
 /// Builds the law `name` from raw parameter values: looks it up, checks the values, builds.

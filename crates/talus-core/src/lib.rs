@@ -7,6 +7,7 @@
 //! [`observer::ObserverPlugin`] with `inventory::submit!`.
 
 pub mod components;
+pub mod driver;
 pub mod energy;
 pub mod law;
 pub mod observer;

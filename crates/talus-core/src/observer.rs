@@ -104,8 +104,12 @@ pub fn build_observer(
     let all = observers();
     let plugin = all.iter().find(|p| p.name == name).ok_or_else(|| {
         let known: Vec<_> = all.iter().map(|p| p.name).collect();
-        format!("unknown observer `{name}`; known observers: {}", known.join(", "))
+        format!(
+            "unknown observer `{name}`; known observers: {}",
+            known.join(", ")
+        )
     })?;
-    let params = Params::check(plugin.params, given).map_err(|e| format!("observer `{name}`: {e}"))?;
+    let params =
+        Params::check(plugin.params, given).map_err(|e| format!("observer `{name}`: {e}"))?;
     (plugin.build)(&params).map_err(|e| format!("observer `{name}`: {e}"))
 }

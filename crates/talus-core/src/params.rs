@@ -57,8 +57,16 @@ impl Domain {
 
     /// Whether `x` is in the domain (a NaN never is).
     pub fn contains(&self, x: Real) -> bool {
-        let lo = if self.min_inclusive { x >= self.min } else { x > self.min };
-        let hi = if self.max_inclusive { x <= self.max } else { x < self.max };
+        let lo = if self.min_inclusive {
+            x >= self.min
+        } else {
+            x > self.min
+        };
+        let hi = if self.max_inclusive {
+            x <= self.max
+        } else {
+            x < self.max
+        };
         lo && hi
     }
 }
@@ -67,7 +75,11 @@ impl std::fmt::Display for Domain {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let lb = if self.min_inclusive { '[' } else { '(' };
         let rb = if self.max_inclusive { ']' } else { ')' };
-        let hi = if self.max.is_infinite() { "+inf".to_string() } else { format!("{}", self.max) };
+        let hi = if self.max.is_infinite() {
+            "+inf".to_string()
+        } else {
+            format!("{}", self.max)
+        };
         write!(f, "{lb}{}, {hi}{rb}", self.min)
     }
 }
@@ -148,7 +160,10 @@ impl Params {
 pub fn describe(specs: &[ParamSpec]) -> String {
     let mut s = String::new();
     for p in specs {
-        let default = p.default.map(|d| format!(", default {d}")).unwrap_or_default();
+        let default = p
+            .default
+            .map(|d| format!(", default {d}"))
+            .unwrap_or_default();
         let _ = writeln!(
             s,
             "    {:<14} [{}] {} (domain {}{default})",

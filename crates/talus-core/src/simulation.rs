@@ -16,7 +16,9 @@ use crate::components::*;
 use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
 use crate::observer::{Observer, StepView, SubContactView};
-use crate::verlet::{max_displacement, BodyState, ContactTable, EvalContext, Features, LawEntry, ShapeEntry};
+use crate::verlet::{
+    max_displacement, BodyState, ContactTable, EvalContext, Features, LawEntry, ShapeEntry,
+};
 use crate::{Real, Rotation, Vector};
 use hecs::Entity;
 use rayon::prelude::*;
@@ -38,7 +40,11 @@ pub struct SolverSettings {
 
 impl Default for SolverSettings {
     fn default() -> Self {
-        SolverSettings { dt: 1e-5, gravity: Vector::new(0.0, -9.81, 0.0), verlet_margin: 5e-4 }
+        SolverSettings {
+            dt: 1e-5,
+            gravity: Vector::new(0.0, -9.81, 0.0),
+            verlet_margin: 5e-4,
+        }
     }
 }
 
@@ -126,7 +132,10 @@ impl Simulation {
     /// pair of materials).
     pub fn new(settings: SolverSettings, materials: Vec<String>) -> Result<Self, SimulationError> {
         if !(settings.dt > 0.0 && settings.dt.is_finite()) {
-            return Err(SimulationError::BadSetting(format!("dt must be > 0 s, got {}", settings.dt)));
+            return Err(SimulationError::BadSetting(format!(
+                "dt must be > 0 s, got {}",
+                settings.dt
+            )));
         }
         if !(settings.verlet_margin > 0.0 && settings.verlet_margin.is_finite()) {
             return Err(SimulationError::BadSetting(format!(
@@ -135,7 +144,9 @@ impl Simulation {
             )));
         }
         if materials.is_empty() || materials.len() > u16::MAX as usize {
-            return Err(SimulationError::BadSetting("between 1 and 65535 materials are needed".into()));
+            return Err(SimulationError::BadSetting(
+                "between 1 and 65535 materials are needed".into(),
+            ));
         }
         let n = materials.len();
         Ok(Simulation {
@@ -189,7 +200,14 @@ impl Simulation {
         inertia: Inertia,
     ) -> Entity {
         self.solver.structure_dirty = true;
-        self.world.spawn((pose, velocity, inertia, shape, Material(material), ContactForce::default()))
+        self.world.spawn((
+            pose,
+            velocity,
+            inertia,
+            shape,
+            Material(material),
+            ContactForce::default(),
+        ))
     }
 
     /// Spawns a support moving at the constant `velocity` (zero for a fixed board), removed at
@@ -223,9 +241,20 @@ impl Simulation {
     }
 
     /// Sets the contact law between materials `a` and `b`.
-    pub fn set_law(&mut self, a: u16, b: u16, name: &str, law: Box<dyn ContactLaw>, share_stiffness: bool) {
+    pub fn set_law(
+        &mut self,
+        a: u16,
+        b: u16,
+        name: &str,
+        law: Box<dyn ContactLaw>,
+        share_stiffness: bool,
+    ) {
         let class = self.solver.ledger.class(a, b);
-        self.solver.laws.push(LawEntry { law, name: name.to_string(), share_stiffness });
+        self.solver.laws.push(LawEntry {
+            law,
+            name: name.to_string(),
+            share_stiffness,
+        });
         self.solver.class_law[class] = Some(self.solver.laws.len() as u16 - 1);
         self.solver.list_valid = false;
     }
@@ -305,7 +334,12 @@ impl Simulation {
     /// translation (`sqrt(4k/m)`) and in rotation (`sqrt(4k rho^2 / I_min)`, `rho` the body's
     /// bounding radius). `None` without free body or law.
     pub fn critical_time_step(&self) -> Option<Real> {
-        let k = self.solver.laws.iter().map(|l| l.law.max_stiffness()).fold(0.0, Real::max);
+        let k = self
+            .solver
+            .laws
+            .iter()
+            .map(|l| l.law.max_stiffness())
+            .fold(0.0, Real::max);
         if k <= 0.0 {
             return None;
         }
@@ -324,9 +358,10 @@ impl Simulation {
     /// Refuses a time step above the critical one.
     pub fn check_time_step(&self) -> Result<(), SimulationError> {
         match self.critical_time_step() {
-            Some(c) if self.solver.settings.dt > c => {
-                Err(SimulationError::TimeStepTooLarge { dt: self.solver.settings.dt, critical: c })
-            }
+            Some(c) if self.solver.settings.dt > c => Err(SimulationError::TimeStepTooLarge {
+                dt: self.solver.settings.dt,
+                critical: c,
+            }),
             _ => Ok(()),
         }
     }
@@ -335,7 +370,9 @@ impl Simulation {
     /// synchronises the world. Supports whose removal time comes are removed on the way.
     pub fn advance(&mut self, steps: u64, observers: &mut [Box<dyn Observer>]) {
         self.gather();
-        let every: Vec<usize> = (0..observers.len()).filter(|&k| observers[k].every_step()).collect();
+        let every: Vec<usize> = (0..observers.len())
+            .filter(|&k| observers[k].every_step())
+            .collect();
         for _ in 0..steps {
             if self.remove_due_supports() {
                 self.gather();
@@ -343,7 +380,11 @@ impl Simulation {
             self.step();
             if !every.is_empty() {
                 let t0 = Instant::now();
-                let view = StepView { time: self.solver.time, dt: self.solver.settings.dt, sim: &self.solver };
+                let view = StepView {
+                    time: self.solver.time,
+                    dt: self.solver.settings.dt,
+                    sim: &self.solver,
+                };
                 for &k in &every {
                     observers[k].after_step(&view);
                 }
@@ -388,7 +429,10 @@ impl Simulation {
             let mut map = vec![None; s.order.len()];
             let mut order = Vec::with_capacity(alive.len());
             for (old, e) in s.order.iter().enumerate() {
-                if alive.binary_search_by_key(&e.to_bits(), |a| a.to_bits()).is_ok() {
+                if alive
+                    .binary_search_by_key(&e.to_bits(), |a| a.to_bits())
+                    .is_ok()
+                {
                     map[old] = Some(order.len() as u32);
                     order.push(*e);
                 }
@@ -409,8 +453,15 @@ impl Simulation {
         } else {
             for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
                 let fresh = body_state(&self.world, e);
-                (b.pos, b.rot, b.vel, b.angvel, b.angmom, b.force, b.torque) =
-                    (fresh.pos, fresh.rot, fresh.vel, fresh.angvel, fresh.angmom, fresh.force, fresh.torque);
+                (b.pos, b.rot, b.vel, b.angvel, b.angmom, b.force, b.torque) = (
+                    fresh.pos,
+                    fresh.rot,
+                    fresh.vel,
+                    fresh.angvel,
+                    fresh.angmom,
+                    fresh.force,
+                    fresh.torque,
+                );
             }
         }
     }
@@ -419,12 +470,23 @@ impl Simulation {
     fn scatter(&mut self) {
         let s = &mut self.solver;
         for (b, &e) in s.bodies.iter().zip(&s.order) {
-            let mut q = self.world.query_one::<(&mut Pose, &mut Velocity, &mut ContactForce)>(e);
+            let mut q = self
+                .world
+                .query_one::<(&mut Pose, &mut Velocity, &mut ContactForce)>(e);
             {
                 if let Ok((pose, vel, cf)) = q.get() {
-                    *pose = Pose { position: b.pos, orientation: b.rot };
-                    *vel = Velocity { linear: b.vel, angular: b.angvel };
-                    *cf = ContactForce { force: b.force, torque: b.torque };
+                    *pose = Pose {
+                        position: b.pos,
+                        orientation: b.rot,
+                    };
+                    *vel = Velocity {
+                        linear: b.vel,
+                        angular: b.angvel,
+                    };
+                    *cf = ContactForce {
+                        force: b.force,
+                        torque: b.torque,
+                    };
                 }
             }
         }
@@ -486,7 +548,8 @@ impl Simulation {
         s.times.integration += t0.elapsed();
 
         let t1 = Instant::now();
-        if !s.list_valid || max_displacement(&s.bodies, &s.shapes) > 0.5 * s.settings.verlet_margin {
+        if !s.list_valid || max_displacement(&s.bodies, &s.shapes) > 0.5 * s.settings.verlet_margin
+        {
             s.table.rebuild(
                 &mut s.bodies,
                 &s.feats,
@@ -502,18 +565,27 @@ impl Simulation {
         let t2 = Instant::now();
         s.times.rebuild += t2 - t1;
 
-        let ctx = EvalContext { bodies: &s.bodies, feats: &s.feats, shapes: &s.shapes, laws: &s.laws, dt };
+        let ctx = EvalContext {
+            bodies: &s.bodies,
+            feats: &s.feats,
+            shapes: &s.shapes,
+            laws: &s.laws,
+            dt,
+        };
         s.table.evaluate(&ctx, s.ledger.class_count());
         s.table.reduce_onto(&mut s.bodies);
         s.table.book(&mut s.ledger);
         let t3 = Instant::now();
         s.times.contacts += t3 - t2;
 
-        s.bodies.par_iter_mut().filter(|b| !b.support).for_each(|b| {
-            b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
-            b.angmom += b.torque * (0.5 * dt);
-            b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
-        });
+        s.bodies
+            .par_iter_mut()
+            .filter(|b| !b.support)
+            .for_each(|b| {
+                b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+                b.angmom += b.torque * (0.5 * dt);
+                b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+            });
         s.times.integration += t3.elapsed();
         s.steps += 1;
         s.time = s.steps as Real * dt;
@@ -562,15 +634,26 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
     let vel = world.get::<&Velocity>(e).map(|v| *v).unwrap_or_default();
     let shape = world.get::<&ShapeRef>(e).expect("body has a ShapeRef").0;
     let material = world.get::<&Material>(e).expect("body has a Material").0;
-    let cf = world.get::<&ContactForce>(e).map(|c| *c).unwrap_or_default();
+    let cf = world
+        .get::<&ContactForce>(e)
+        .map(|c| *c)
+        .unwrap_or_default();
     let inertia = world.get::<&Inertia>(e).ok().map(|i| *i);
     let support = inertia.is_none();
     let (mass, inv_mass, inv_inertia) = match inertia {
-        Some(i) => (i.mass, 1.0 / i.mass, i.principal.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 })),
+        Some(i) => (
+            i.mass,
+            1.0 / i.mass,
+            i.principal.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 }),
+        ),
         None => (Real::INFINITY, 0.0, Vector::zeros()),
     };
     let angmom = match inertia {
-        Some(i) => pose.orientation * i.principal.component_mul(&(pose.orientation.inverse() * vel.angular)),
+        Some(i) => {
+            pose.orientation
+                * i.principal
+                    .component_mul(&(pose.orientation.inverse() * vel.angular))
+        }
         None => Vector::zeros(),
     };
     BodyState {

@@ -35,9 +35,17 @@ pub(crate) struct ShapeEntry {
 
 impl ShapeEntry {
     pub fn new(shape: SpheroPolyhedron) -> Self {
-        let core_radius = shape.vertices().iter().map(|v| v.norm()).fold(0.0, Real::max);
+        let core_radius = shape
+            .vertices()
+            .iter()
+            .map(|v| v.norm())
+            .fold(0.0, Real::max);
         let sizes = buffer_sizes(&shape);
-        ShapeEntry { shape, core_radius, sizes }
+        ShapeEntry {
+            shape,
+            core_radius,
+            sizes,
+        }
     }
 }
 
@@ -113,15 +121,21 @@ impl Features {
 
     /// Recomputes the world features of all bodies, in parallel by fixed blocks of bodies.
     pub fn pose_all(&mut self, bodies: &[BodyState], shapes: &[ShapeEntry]) {
-        let bounds: Vec<[usize; 3]> =
-            (0..=bodies.len()).step_by(BODY_CHUNK).chain([bodies.len()]).map(|b| self.offsets[b]).collect();
+        let bounds: Vec<[usize; 3]> = (0..=bodies.len())
+            .step_by(BODY_CHUNK)
+            .chain([bodies.len()])
+            .map(|b| self.offsets[b])
+            .collect();
         let v = split_by(&mut self.vertices, bounds.iter().map(|o| o[0]));
         let n = split_by(&mut self.face_normals, bounds.iter().map(|o| o[1]));
         let e = split_by(&mut self.edge_normals, bounds.iter().map(|o| o[2]));
         let offsets = &self.offsets;
         bodies
             .par_chunks(BODY_CHUNK)
-            .zip(v.into_par_iter().zip(n.into_par_iter().zip(e.into_par_iter())))
+            .zip(
+                v.into_par_iter()
+                    .zip(n.into_par_iter().zip(e.into_par_iter())),
+            )
             .enumerate()
             .for_each(|(c, (chunk, (v, (n, e))))| {
                 let base = offsets[c * BODY_CHUNK];
@@ -141,7 +155,10 @@ impl Features {
 }
 
 /// Splits `slice` at the increasing `bounds` (first 0, last `slice.len()`, repeats allowed).
-pub(crate) fn split_by<T>(mut slice: &mut [T], bounds: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+pub(crate) fn split_by<T>(
+    mut slice: &mut [T],
+    bounds: impl Iterator<Item = usize>,
+) -> Vec<&mut [T]> {
     let mut out = Vec::new();
     let mut prev = None;
     for b in bounds {
@@ -248,7 +265,11 @@ impl ContactTable {
         self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
         let (pairs, total) = (&self.pairs, self.slots.len());
         let slot_bounds: Vec<usize> = (0..=n_chunks)
-            .map(|c| pairs.get(c * PAIR_CHUNK).map_or(total, |p| p.start as usize))
+            .map(|c| {
+                pairs
+                    .get(c * PAIR_CHUNK)
+                    .map_or(total, |p| p.start as usize)
+            })
             .collect();
         let slot_chunks = split_by(&mut self.slots, slot_bounds.into_iter());
         let classes = classes.max(1);
@@ -300,7 +321,11 @@ impl ContactTable {
     pub fn stored_energy(&self) -> Real {
         self.slots
             .par_chunks(4096)
-            .map(|c| c.iter().map(|s| s.state.stored_normal + s.state.stored_tangential).sum::<Real>())
+            .map(|c| {
+                c.iter()
+                    .map(|s| s.state.stored_normal + s.state.stored_tangential)
+                    .sum::<Real>()
+            })
             .collect::<Vec<_>>()
             .iter()
             .sum()
@@ -326,7 +351,10 @@ impl ContactTable {
         let mut k = 0;
         for (n, p) in new_pairs.iter().enumerate() {
             while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
-                collect_entities(&old_slots[old_pairs[k].start as usize..old_pairs[k].end as usize], despawn);
+                collect_entities(
+                    &old_slots[old_pairs[k].start as usize..old_pairs[k].end as usize],
+                    despawn,
+                );
                 k += 1;
             }
             if k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j) {
@@ -384,7 +412,8 @@ impl ContactTable {
             despawn.extend(gone);
             if let Some(k) = *m {
                 let o = &old_pairs[k];
-                (p.active, p.force, p.torque_i, p.torque_j) = (o.active, o.force, o.torque_i, o.torque_j);
+                (p.active, p.force, p.torque_i, p.torque_j) =
+                    (o.active, o.force, o.torque_i, o.torque_j);
             }
         }
         // Incidence lists, for the deterministic reduction of forces onto bodies.
@@ -417,7 +446,12 @@ impl ContactTable {
     /// Renumbers bodies after a structural change: `map[old] = Some(new)`, or `None` for a removed
     /// body, whose sub-contacts are dropped: their stored energy is booked as dissipated (it is
     /// lost with the body) and their entities are appended to `despawn`.
-    pub fn renumber(&mut self, map: &[Option<u32>], ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
+    pub fn renumber(
+        &mut self,
+        map: &[Option<u32>],
+        ledger: &mut EnergyLedger,
+        despawn: &mut Vec<hecs::Entity>,
+    ) {
         let mut pairs = Vec::with_capacity(self.pairs.len());
         let mut slots = Vec::with_capacity(self.slots.len());
         for p in &self.pairs {
@@ -434,8 +468,16 @@ impl ContactTable {
                 }
                 _ => {
                     for s in old {
-                        ledger.add(p.class as usize, crate::energy::Mechanism::Normal, s.state.stored_normal);
-                        ledger.add(p.class as usize, crate::energy::Mechanism::Friction, s.state.stored_tangential);
+                        ledger.add(
+                            p.class as usize,
+                            crate::energy::Mechanism::Normal,
+                            s.state.stored_normal,
+                        );
+                        ledger.add(
+                            p.class as usize,
+                            crate::energy::Mechanism::Friction,
+                            s.state.stored_tangential,
+                        );
                     }
                     collect_entities(old, despawn);
                 }
@@ -506,7 +548,8 @@ fn find_pairs(
         let c = p / cell;
         (c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64)
     };
-    let mut keyed: Vec<((i64, i64, i64), usize)> = free.iter().map(|&b| (key(&bodies[b].pos), b)).collect();
+    let mut keyed: Vec<((i64, i64, i64), usize)> =
+        free.iter().map(|&b| (key(&bodies[b].pos), b)).collect();
     keyed.sort_unstable();
     let make = |i: usize, j: usize| -> Option<Pair> {
         let (a, b) = (i.min(j), i.max(j));
@@ -572,17 +615,26 @@ fn find_pairs(
 fn eval_pair(pair: &mut Pair, slots: &mut [Slot], ctx: &EvalContext) -> [Real; 2] {
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
-    let (shi, shj) = (&ctx.shapes[bi.shape as usize].shape, &ctx.shapes[bj.shape as usize].shape);
+    let (shi, shj) = (
+        &ctx.shapes[bi.shape as usize].shape,
+        &ctx.shapes[bj.shape as usize].shape,
+    );
     let (si, sj) = (ctx.feats.view(i, shi), ctx.feats.view(j, shj));
     let entry = &ctx.laws[pair.law as usize];
-    let share = if entry.share_stiffness { 1.0 / Real::from(pair.active.max(1)) } else { 1.0 };
+    let share = if entry.share_stiffness {
+        1.0 / Real::from(pair.active.max(1))
+    } else {
+        1.0
+    };
     let effective_mass = match (bi.support, bj.support) {
         (true, _) => bj.mass,
         (_, true) => bi.mass,
         _ => bi.mass * bj.mass / (bi.mass + bj.mass),
     };
     let radii = [shi.radius(), shj.radius()];
-    let rel_vel = |p: &Vector| (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)));
+    let rel_vel = |p: &Vector| {
+        (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)))
+    };
     let (mut force, mut ti, mut tj) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
     let mut active = 0u16;
     let mut dissipated = [0.0; 2];

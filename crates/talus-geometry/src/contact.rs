@@ -91,7 +91,14 @@ fn inside_face(p: &Vector, s: &PosedShape, f: usize) -> bool {
 }
 
 #[inline]
-fn geometry(on_i: Vector, r_i: Real, on_j: Vector, r_j: Real, normal: Vector, dist: Real) -> SubContactGeometry {
+fn geometry(
+    on_i: Vector,
+    r_i: Real,
+    on_j: Vector,
+    r_j: Real,
+    normal: Vector,
+    dist: Real,
+) -> SubContactGeometry {
     SubContactGeometry {
         point: (on_i + on_j) * 0.5 + normal * ((r_j - r_i) * 0.5),
         normal,
@@ -134,7 +141,10 @@ pub fn vertex_edge(sv: &PosedShape, v: u32, se: &PosedShape, e: u32) -> Option<S
         return None;
     }
     for f in se.shape.edge_faces(e as usize) {
-        if f != NONE && (p - a).dot(&se.face_normals[f as usize]) > 0.0 && inside_face(&p, se, f as usize) {
+        if f != NONE
+            && (p - a).dot(&se.face_normals[f as usize]) > 0.0
+            && inside_face(&p, se, f as usize)
+        {
             return None; // the vertex lies over a face of this edge: a vertex-face point
         }
     }
@@ -196,7 +206,12 @@ pub fn edge_edge(sa: &PosedShape, ea: u32, sb: &PosedShape, eb: u32) -> Option<S
 
 /// Vertex `va` of shape `sa` against vertex `vb` of shape `sb`; the normal points from `sb` to `sa`.
 #[inline]
-pub fn vertex_vertex(sa: &PosedShape, va: u32, sb: &PosedShape, vb: u32) -> Option<SubContactGeometry> {
+pub fn vertex_vertex(
+    sa: &PosedShape,
+    va: u32,
+    sb: &PosedShape,
+    vb: u32,
+) -> Option<SubContactGeometry> {
     let pa = sa.vertices[va as usize];
     let pb = sb.vertices[vb as usize];
     let diff = pa - pb;
@@ -225,7 +240,10 @@ pub fn vertex_vertex(sa: &PosedShape, va: u32, sb: &PosedShape, vb: u32) -> Opti
 /// if its swept spheres overlap and it is valid in its region, `None` otherwise.
 #[inline]
 pub fn evaluate(si: &PosedShape, sj: &PosedShape, c: Candidate) -> Option<SubContactGeometry> {
-    let flip = |g: SubContactGeometry| SubContactGeometry { normal: -g.normal, ..g };
+    let flip = |g: SubContactGeometry| SubContactGeometry {
+        normal: -g.normal,
+        ..g
+    };
     match c.kind {
         SubContactKind::VertexVertex => vertex_vertex(si, c.feature_i, sj, c.feature_j),
         SubContactKind::VertexEdge => vertex_edge(si, c.feature_i, sj, c.feature_j),
@@ -241,7 +259,11 @@ pub fn evaluate(si: &PosedShape, sj: &PosedShape, c: Candidate) -> Option<SubCon
 pub fn point_segment_distance(p: &Vector, a: &Vector, b: &Vector) -> Real {
     let d = b - a;
     let l2 = d.norm_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - (a + d * t)).norm()
 }
 
@@ -264,7 +286,11 @@ pub fn segment_segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vect
         } else {
             let b = d1.dot(&d2);
             let denom = a * e - b * b;
-            let mut s0 = if denom > 0.0 { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut s0 = if denom > 0.0 {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let mut t0 = (b * s0 + f) / e;
             if t0 < 0.0 {
                 t0 = 0.0;
@@ -315,7 +341,11 @@ pub fn point_core_distance(p: &Vector, s: &PosedShape) -> Real {
     }
     for (e, [a, b]) in shape.edges().iter().enumerate() {
         if shape.edge_faces(e)[0] == NONE {
-            d = d.min(point_segment_distance(p, &s.vertices[*a as usize], &s.vertices[*b as usize]));
+            d = d.min(point_segment_distance(
+                p,
+                &s.vertices[*a as usize],
+                &s.vertices[*b as usize],
+            ));
         }
     }
     if shape.edges().is_empty() {
@@ -353,8 +383,11 @@ pub fn candidates(
         .edges()
         .iter()
         .map(|[a, b]| {
-            point_segment_distance(centre_j, &si.vertices[*a as usize], &si.vertices[*b as usize])
-                <= core_radius_j + reach
+            point_segment_distance(
+                centre_j,
+                &si.vertices[*a as usize],
+                &si.vertices[*b as usize],
+            ) <= core_radius_j + reach
         })
         .collect();
     let ej: Vec<bool> = sj
@@ -362,12 +395,19 @@ pub fn candidates(
         .edges()
         .iter()
         .map(|[a, b]| {
-            point_segment_distance(centre_i, &sj.vertices[*a as usize], &sj.vertices[*b as usize])
-                <= core_radius_i + reach
+            point_segment_distance(
+                centre_i,
+                &sj.vertices[*a as usize],
+                &sj.vertices[*b as usize],
+            ) <= core_radius_i + reach
         })
         .collect();
     let mut push = |kind, feature_i: usize, feature_j: usize| {
-        out.push(Candidate { kind, feature_i: feature_i as u32, feature_j: feature_j as u32 })
+        out.push(Candidate {
+            kind,
+            feature_i: feature_i as u32,
+            feature_j: feature_j as u32,
+        })
     };
     for (a, pa) in si.vertices.iter().enumerate().filter(|(a, _)| vi[*a]) {
         for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
@@ -376,7 +416,8 @@ pub fn candidates(
             }
         }
         for (e, [b0, b1]) in sj.shape.edges().iter().enumerate().filter(|(e, _)| ej[*e]) {
-            let d = point_segment_distance(pa, &sj.vertices[*b0 as usize], &sj.vertices[*b1 as usize]);
+            let d =
+                point_segment_distance(pa, &sj.vertices[*b0 as usize], &sj.vertices[*b1 as usize]);
             if d < reach {
                 push(SubContactKind::VertexEdge, a, e);
             }
@@ -384,7 +425,8 @@ pub fn candidates(
     }
     for (e, [a0, a1]) in si.shape.edges().iter().enumerate().filter(|(e, _)| ei[*e]) {
         for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
-            let d = point_segment_distance(pb, &si.vertices[*a0 as usize], &si.vertices[*a1 as usize]);
+            let d =
+                point_segment_distance(pb, &si.vertices[*a0 as usize], &si.vertices[*a1 as usize]);
             if d < reach {
                 push(SubContactKind::EdgeVertex, e, b);
             }
@@ -423,9 +465,20 @@ pub fn candidates(
 pub fn all_contacts(si: &PosedShape, sj: &PosedShape) -> Vec<(Candidate, SubContactGeometry)> {
     let ci = si.vertices.iter().sum::<Vector>() / si.vertices.len() as Real;
     let cj = sj.vertices.iter().sum::<Vector>() / sj.vertices.len() as Real;
-    let ri = si.vertices.iter().map(|v| (v - ci).norm()).fold(0.0, Real::max);
-    let rj = sj.vertices.iter().map(|v| (v - cj).norm()).fold(0.0, Real::max);
+    let ri = si
+        .vertices
+        .iter()
+        .map(|v| (v - ci).norm())
+        .fold(0.0, Real::max);
+    let rj = sj
+        .vertices
+        .iter()
+        .map(|v| (v - cj).norm())
+        .fold(0.0, Real::max);
     let mut cands = Vec::new();
     candidates(si, &ci, ri, sj, &cj, rj, 0.0, &mut cands);
-    cands.into_iter().filter_map(|c| evaluate(si, sj, c).map(|g| (c, g))).collect()
+    cands
+        .into_iter()
+        .filter_map(|c| evaluate(si, sj, c).map(|g| (c, g)))
+        .collect()
 }

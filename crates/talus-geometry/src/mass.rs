@@ -54,7 +54,10 @@ impl MassProperties {
     pub fn integrate(shape: &SpheroPolyhedron, density: Real, resolution: u32) -> MassProperties {
         let posed = PosedBuffers::new(shape, Vector::zeros(), Rotation::identity());
         let r = shape.radius();
-        let (mut lo, mut hi) = (Vector::repeat(Real::INFINITY), Vector::repeat(-Real::INFINITY));
+        let (mut lo, mut hi) = (
+            Vector::repeat(Real::INFINITY),
+            Vector::repeat(-Real::INFINITY),
+        );
         for v in shape.vertices() {
             lo = lo.inf(v);
             hi = hi.sup(v);
@@ -65,7 +68,9 @@ impl MassProperties {
         // A coarse grid of cubes of side `h0`, then octree refinement down to extent/resolution.
         let coarse = 8u32;
         let h0 = extent / coarse as Real;
-        let depth = ((resolution.max(coarse) as Real / coarse as Real).log2().ceil()) as u32;
+        let depth = ((resolution.max(coarse) as Real / coarse as Real)
+            .log2()
+            .ceil()) as u32;
         let n = ((hi - lo) / h0).map(|x| x.ceil().max(1.0) as u32);
         // Centre the grid on the bounding box, so that a symmetric shape is sampled symmetrically.
         let lo = (lo + hi) * 0.5 - n.map(|k| k as Real) * (h0 * 0.5);
@@ -73,7 +78,8 @@ impl MassProperties {
         for i in 0..n.x {
             for j in 0..n.y {
                 for k in 0..n.z {
-                    let c = lo + Vector::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * h0;
+                    let c =
+                        lo + Vector::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * h0;
                     refine(shape, &posed, r, &c, h0, depth, &mut acc);
                 }
             }
@@ -85,7 +91,11 @@ impl MassProperties {
         let inertia = (Matrix3::identity() * s.trace() - s) * density;
         let scale = inertia.trace();
         let off_diagonal = inertia[(0, 1)].abs() + inertia[(0, 2)].abs() + inertia[(1, 2)].abs();
-        let com = if com.norm() < 1e-9 * extent { Vector::zeros() } else { com };
+        let com = if com.norm() < 1e-9 * extent {
+            Vector::zeros()
+        } else {
+            com
+        };
         if off_diagonal < 1e-9 * scale {
             // Already principal (a box, a sphere): keep the shape's own axes, sorted or not,
             // rather than an eigen-solver's frame that differs from them by round-off.
@@ -156,7 +166,10 @@ fn refine(
 /// `abc + 2r(ab + bc + ca) + pi r^2 (a + b + c) + 4/3 pi r^3`.
 pub fn rounded_box_volume(a: Real, b: Real, c: Real, r: Real) -> Real {
     use std::f64::consts::PI;
-    a * b * c + 2.0 * r * (a * b + b * c + c * a) + PI * r * r * (a + b + c) + 4.0 / 3.0 * PI * r.powi(3)
+    a * b * c
+        + 2.0 * r * (a * b + b * c + c * a)
+        + PI * r * r * (a + b + c)
+        + 4.0 / 3.0 * PI * r.powi(3)
 }
 
 #[cfg(test)]
@@ -175,9 +188,21 @@ mod tests {
         // Principal inertias near the box formula (physics.md: 1.50e-7, 5.34e-7, 6.17e-7 kg m^2).
         let m = mp.mass;
         let box_i = |p: Real, q: Real| m * (p * p + q * q) / 12.0;
-        assert_relative_eq!(mp.principal_inertia.x, box_i(0.015, 0.008), max_relative = 0.03);
-        assert_relative_eq!(mp.principal_inertia.y, box_i(0.031, 0.008), max_relative = 0.03);
-        assert_relative_eq!(mp.principal_inertia.z, box_i(0.031, 0.015), max_relative = 0.03);
+        assert_relative_eq!(
+            mp.principal_inertia.x,
+            box_i(0.015, 0.008),
+            max_relative = 0.03
+        );
+        assert_relative_eq!(
+            mp.principal_inertia.y,
+            box_i(0.031, 0.008),
+            max_relative = 0.03
+        );
+        assert_relative_eq!(
+            mp.principal_inertia.z,
+            box_i(0.031, 0.015),
+            max_relative = 0.03
+        );
     }
 
     #[test]

@@ -8,3 +8,7 @@ pub type Vector = nalgebra::Vector3<Real>;
 pub type Rotation = nalgebra::UnitQuaternion<Real>;
 /// A 3x3 matrix (inertia tensors, in kg m^2).
 pub type Matrix3 = nalgebra::Matrix3<Real>;
+/// A quaternion (not necessarily unit).
+pub type Quaternion = nalgebra::Quaternion<Real>;
+/// A unit vector (a direction).
+pub type UnitVector = nalgebra::Unit<Vector>;

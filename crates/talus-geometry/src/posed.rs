@@ -21,7 +21,11 @@ pub struct PosedShape<'a> {
 
 /// Number of vectors [`pose_into`] writes for `shape`: (vertices, face normals, edge normals).
 pub fn buffer_sizes(shape: &SpheroPolyhedron) -> (usize, usize, usize) {
-    (shape.vertices().len(), shape.face_count(), shape.face_corner_count())
+    (
+        shape.vertices().len(),
+        shape.face_count(),
+        shape.face_corner_count(),
+    )
 }
 
 /// Writes the world-frame features of `shape` placed at `position` (m) with `rotation` into the

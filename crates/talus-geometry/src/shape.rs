@@ -57,11 +57,16 @@ impl fmt::Display for ShapeError {
             ShapeError::BadRadius(r) => write!(f, "radius must be finite and >= 0 m, got {r}"),
             ShapeError::NoVertex => write!(f, "a shape needs at least one vertex"),
             ShapeError::BadIndex { index, vertices } => {
-                write!(f, "vertex index {index} out of range (the shape has {vertices} vertices)")
+                write!(
+                    f,
+                    "vertex index {index} out of range (the shape has {vertices} vertices)"
+                )
             }
             ShapeError::NotFinite => write!(f, "a vertex coordinate is not a finite number"),
             ShapeError::BadFace { face, why } => write!(f, "face {face} {why}"),
-            ShapeError::DegenerateEdge { edge } => write!(f, "edge {edge} joins a vertex to itself"),
+            ShapeError::DegenerateEdge { edge } => {
+                write!(f, "edge {edge} joins a vertex to itself")
+            }
         }
     }
 }
@@ -92,7 +97,10 @@ impl SpheroPolyhedron {
             if (i as usize) < nv {
                 Ok(())
             } else {
-                Err(ShapeError::BadIndex { index: i, vertices: nv })
+                Err(ShapeError::BadIndex {
+                    index: i,
+                    vertices: nv,
+                })
             }
         };
         let scale = vertices
@@ -127,7 +135,10 @@ impl SpheroPolyhedron {
         };
         for (fi, face) in faces.iter().enumerate() {
             if face.len() < 3 {
-                return Err(ShapeError::BadFace { face: fi, why: "has fewer than 3 vertices" });
+                return Err(ShapeError::BadFace {
+                    face: fi,
+                    why: "has fewer than 3 vertices",
+                });
             }
             for &i in face {
                 check(i)?;
@@ -141,18 +152,27 @@ impl SpheroPolyhedron {
             }
             let area2 = n.norm();
             if area2 <= 1e-12 * scale * scale {
-                return Err(ShapeError::BadFace { face: fi, why: "has zero area" });
+                return Err(ShapeError::BadFace {
+                    face: fi,
+                    why: "has zero area",
+                });
             }
             n /= area2;
             for q in &p {
                 if (q - p[0]).dot(&n).abs() > 1e-9 * scale {
-                    return Err(ShapeError::BadFace { face: fi, why: "is not planar" });
+                    return Err(ShapeError::BadFace {
+                        face: fi,
+                        why: "is not planar",
+                    });
                 }
             }
             for k in 0..p.len() {
                 let (a, b, c) = (p[k], p[(k + 1) % p.len()], p[(k + 2) % p.len()]);
                 if (b - a).cross(&(c - b)).dot(&n) < -1e-12 * scale * scale {
-                    return Err(ShapeError::BadFace { face: fi, why: "is not convex" });
+                    return Err(ShapeError::BadFace {
+                        face: fi,
+                        why: "is not convex",
+                    });
                 }
             }
             face_vertices.extend_from_slice(face);
@@ -300,7 +320,8 @@ impl SpheroPolyhedron {
     }
     /// Faces having vertex `v` as a corner.
     pub fn vertex_faces(&self, v: usize) -> &[u32] {
-        &self.vertex_faces[self.vertex_face_start[v] as usize..self.vertex_face_start[v + 1] as usize]
+        &self.vertex_faces
+            [self.vertex_face_start[v] as usize..self.vertex_face_start[v + 1] as usize]
     }
     /// The sweeping radius (m).
     pub fn radius(&self) -> Real {
@@ -361,10 +382,18 @@ mod tests {
     fn rejects_bad_input() {
         assert!(SpheroPolyhedron::sphere(-1.0).is_err());
         assert!(SpheroPolyhedron::rounded_box(Vector::new(0.001, 0.01, 0.01), 0.001).is_err());
-        let v = vec![Vector::zeros(), Vector::x(), Vector::y(), Vector::new(1.0, 1.0, 0.5)];
+        let v = vec![
+            Vector::zeros(),
+            Vector::x(),
+            Vector::y(),
+            Vector::new(1.0, 1.0, 0.5),
+        ];
         assert!(matches!(
             SpheroPolyhedron::new(v, &[vec![0, 1, 3, 2]], &[], 0.0),
-            Err(ShapeError::BadFace { why: "is not planar", .. })
+            Err(ShapeError::BadFace {
+                why: "is not planar",
+                ..
+            })
         ));
         assert!(SpheroPolyhedron::new(vec![Vector::zeros()], &[vec![0, 1, 2]], &[], 0.0).is_err());
     }

@@ -32,7 +32,9 @@ fn brick_flat_on_board_gives_four_vertex_face_points() {
     // The same pair seen the other way gives face-vertex points with the opposite normal.
     let back = all_contacts(&pf.view(&board), &pb.view(&b));
     assert_eq!(back.len(), 4);
-    assert!(back.iter().all(|(c, g)| c.kind == SubContactKind::FaceVertex && g.normal.y < -0.999));
+    assert!(back
+        .iter()
+        .all(|(c, g)| c.kind == SubContactKind::FaceVertex && g.normal.y < -0.999));
 }
 
 /// Two bricks crossed at right angles, the upper one's bottom long edge on the lower one's top
@@ -46,7 +48,7 @@ fn crossed_bricks_edge_on_edge_give_one_edge_edge_point() {
     let q2 = Rotation::from_axis_angle(&Vector::y_axis(), std::f64::consts::FRAC_PI_2)
         * Rotation::from_axis_angle(&Vector::x_axis(), std::f64::consts::FRAC_PI_4);
     let (hy, hz): (f64, f64) = (0.0065, 0.003); // core half sizes across the long axis
-    // Height of the topmost core edge of the lower brick after the 45 deg turn:
+                                                // Height of the topmost core edge of the lower brick after the 45 deg turn:
     let e_top = (hy + hz) * std::f64::consts::FRAC_1_SQRT_2;
     let lower = PosedBuffers::new(&b, Vector::zeros(), q1);
     let h = 2e-4;
@@ -60,7 +62,11 @@ fn crossed_bricks_edge_on_edge_give_one_edge_edge_point() {
     // The lower brick's top edge runs along x at z = (hy - hz)/sqrt 2; the upper brick's bottom
     // edge along z at x = -(hy - hz)/sqrt 2: the point is their crossing, mid-overlap.
     let off = (hy - hz) * std::f64::consts::FRAC_1_SQRT_2;
-    assert_relative_eq!(g.point, Vector::new(-off, e_top + 0.001 - h / 2.0, off), epsilon = 1e-9);
+    assert_relative_eq!(
+        g.point,
+        Vector::new(-off, e_top + 0.001 - h / 2.0, off),
+        epsilon = 1e-9
+    );
 }
 
 /// Two bricks lying flat, face to face, the upper one shifted along x and turned about the
@@ -83,17 +89,28 @@ fn brick_on_brick_face_to_face_gives_overlap_polygon_corners() {
     assert_eq!(count(SubContactKind::EdgeEdge), 2);
     let mut corners: Vec<(i64, i64)> = contacts
         .iter()
-        .map(|(_, g)| ((g.point.x * 1e5).round() as i64, (g.point.z * 1e5).round() as i64))
+        .map(|(_, g)| {
+            (
+                (g.point.x * 1e5).round() as i64,
+                (g.point.z * 1e5).round() as i64,
+            )
+        })
         .collect();
     corners.sort();
-    assert_eq!(corners, vec![(550, -450), (550, 650), (1450, -450), (1450, 650)]);
+    assert_eq!(
+        corners,
+        vec![(550, -450), (550, 650), (1450, -450), (1450, 650)]
+    );
 
     // Turned by 30 deg about the vertical as well: the overlap polygon now has corners at
     // crossings of the edges too, and every point is a vertex-face or an edge-edge one.
     let turned = Rotation::from_axis_angle(&Vector::y_axis(), 0.5236) * flat;
     let upper = PosedBuffers::new(&b, Vector::new(0.006, 0.008 - h, 0.002), turned);
     let contacts = all_contacts(&upper.view(&b), &lower.view(&b));
-    let ee = contacts.iter().filter(|(c, _)| c.kind == SubContactKind::EdgeEdge).count();
+    let ee = contacts
+        .iter()
+        .filter(|(c, _)| c.kind == SubContactKind::EdgeEdge)
+        .count();
     assert!(ee >= 2, "{contacts:#?}");
     for (c, g) in &contacts {
         assert!(matches!(
@@ -105,7 +122,10 @@ fn brick_on_brick_face_to_face_gives_overlap_polygon_corners() {
     }
     // The corners found bound a convex polygon whose area is the overlap of the two faces,
     // measured independently by sampling points inside both cores' rectangles.
-    let pts: Vec<(f64, f64)> = contacts.iter().map(|(_, g)| (g.point.x, g.point.z)).collect();
+    let pts: Vec<(f64, f64)> = contacts
+        .iter()
+        .map(|(_, g)| (g.point.x, g.point.z))
+        .collect();
     let hull_area = convex_area(&pts);
     let (cx, cz) = (0.006, 0.002);
     let (c30, s30) = (0.5236f64.cos(), 0.5236f64.sin());
@@ -131,7 +151,11 @@ fn convex_area(pts: &[(f64, f64)]) -> f64 {
     let (cx, cz) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
     let c = (cx / pts.len() as f64, cz / pts.len() as f64);
     let mut p = pts.to_vec();
-    p.sort_by(|a, b| (a.1 - c.1).atan2(a.0 - c.0).total_cmp(&(b.1 - c.1).atan2(b.0 - c.0)));
+    p.sort_by(|a, b| {
+        (a.1 - c.1)
+            .atan2(a.0 - c.0)
+            .total_cmp(&(b.1 - c.1).atan2(b.0 - c.0))
+    });
     let mut area = 0.0;
     for k in 0..p.len() {
         let (a, b) = (p[k], p[(k + 1) % p.len()]);

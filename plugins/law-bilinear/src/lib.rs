@@ -14,7 +14,9 @@
 //! the displacement; the stored energy is what a full unloading would return, `(en2 kn h)^2 /
 //! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
 
-use talus_core::law::{trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse, ContactState};
+use talus_core::law::{
+    trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse, ContactState,
+};
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::{Real, Vector};
 
@@ -48,7 +50,12 @@ pub const PARAMS: &[ParamSpec] = &[
 impl Bilinear {
     /// Builds the law from checked parameters.
     pub fn from_params(p: &Params) -> Self {
-        Bilinear { kn: p.get("kn"), en2: p.get("en2"), kt_over_kn: p.get("kt_over_kn"), mu: p.get("mu") }
+        Bilinear {
+            kn: p.get("kn"),
+            en2: p.get("en2"),
+            kt_over_kn: p.get("kt_over_kn"),
+            mu: p.get("mu"),
+        }
     }
 }
 
@@ -77,7 +84,11 @@ impl ContactLaw for Bilinear {
         // Normal: incremental loading, unloading on the line en2 kn h.
         let dh = h - st.overlap;
         let fn_prev = st.normal_force;
-        let fn_new = if dh >= 0.0 { fn_prev + kn * dh } else { fn_prev.min(self.en2 * kn * h) };
+        let fn_new = if dh >= 0.0 {
+            fn_prev + kn * dh
+        } else {
+            fn_prev.min(self.en2 * kn * h)
+        };
         let on_unloading_line = fn_new.min(self.en2 * kn * h);
         let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
         let dissipated_normal = trapezoid_work(fn_prev, fn_new, dh) - (stored_n - st.stored_normal);
@@ -103,7 +114,11 @@ impl ContactLaw for Bilinear {
             stored_normal: stored_n,
             stored_tangential: stored_t,
         };
-        ContactResponse { force: n * fn_new + ft_new, dissipated_normal, dissipated_friction }
+        ContactResponse {
+            force: n * fn_new + ft_new,
+            dissipated_normal,
+            dissipated_friction,
+        }
     }
 
     fn max_stiffness(&self) -> Real {
@@ -144,7 +159,12 @@ mod tests {
     /// energy is the difference, (1 - en2) kn h_m^2 / 2.
     #[test]
     fn cycle_returns_en2_of_the_work() {
-        let law = Bilinear { kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46 };
+        let law = Bilinear {
+            kn: 1e5,
+            en2: 0.53,
+            kt_over_kn: 0.42,
+            mu: 0.46,
+        };
         let mut st = ContactState::default();
         let (n, hm) = (1000, 1e-4);
         let (mut work_in, mut dissipated) = (0.0, 0.0);
@@ -159,13 +179,21 @@ mod tests {
         let mut work_out = 0.0;
         for k in (0..n).rev() {
             let h = hm * k as Real / n as Real;
-            let r = if h > 0.0 { law.respond(&kin(h, 1.0), &mut st).force.y } else { 0.0 };
+            let r = if h > 0.0 {
+                law.respond(&kin(h, 1.0), &mut st).force.y
+            } else {
+                0.0
+            };
             work_out += 0.5 * (f_prev + r) * hm / n as Real;
             f_prev = r;
         }
         let stored = 0.5 * 1e5 * hm * hm;
         assert!((work_in - stored).abs() < 1e-9 * stored);
-        assert!((work_out / work_in - 0.53).abs() < 2e-3, "{}", work_out / work_in);
+        assert!(
+            (work_out / work_in - 0.53).abs() < 2e-3,
+            "{}",
+            work_out / work_in
+        );
         assert!((dissipated - 0.47 * stored).abs() < 1e-9 * stored);
     }
 }

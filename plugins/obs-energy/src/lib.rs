@@ -29,7 +29,11 @@ pub fn header(b: &EnergyBudget) -> String {
         "time_s,potential_J,kinetic_x_J,kinetic_y_J,kinetic_z_J,kinetic_rotation_J,stored_elastic_J",
     );
     for d in &b.dissipation {
-        let _ = write!(h, ",dissipated_normal_{0}_{1}_J,dissipated_friction_{0}_{1}_J", d.materials[0], d.materials[1]);
+        let _ = write!(
+            h,
+            ",dissipated_normal_{0}_{1}_J,dissipated_friction_{0}_{1}_J",
+            d.materials[0], d.materials[1]
+        );
     }
     h.push_str(",dissipated_total_J,balance_error_J\n");
     h
@@ -42,7 +46,13 @@ impl EnergyObserver {
         let _ = write!(
             self.csv,
             "{:.6},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-            b.time, b.potential, b.kinetic[0], b.kinetic[1], b.kinetic[2], b.kinetic_rotation, b.stored_elastic
+            b.time,
+            b.potential,
+            b.kinetic[0],
+            b.kinetic[1],
+            b.kinetic[2],
+            b.kinetic_rotation,
+            b.stored_elastic
         );
         for d in &b.dissipation {
             let _ = write!(self.csv, ",{:.9e},{:.9e}", d.normal, d.friction);

@@ -1,0 +1,578 @@
+//! Scenario files: the RON schema ([`schema`]), its validation, and the building of a
+//! [`Simulation`] from it.
+//!
+//! Every error names the file, the line and column where it can be found, and what was expected:
+//! a syntax error from the RON parser's position, a semantic one (an unknown name, a value out of
+//! its domain) from the place of the offending entry in the text.
+
+pub mod rng;
+pub mod schema;
+
+use schema::*;
+use std::collections::{BTreeMap, HashMap};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use talus_core::driver::RunPlan;
+use talus_core::observer::{build_observer, Observer};
+use talus_core::{Inertia, Pose, Real, Rotation, Simulation, SolverSettings, Vector, Velocity};
+use talus_geometry::{MassProperties, SpheroPolyhedron};
+
+/// A scenario that cannot be used, with where and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Line and column (1-based), when the place is known.
+    pub position: Option<(usize, usize)>,
+    /// The entry concerned, as a path (`contacts[1].params.kn`), when known.
+    pub entry: String,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some((l, c)) = self.position {
+            write!(f, ":{l}:{c}")?;
+        }
+        if !self.entry.is_empty() {
+            write!(f, ": {}", self.entry)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// A parsed scenario with the text it came from (for locating errors).
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Its file.
+    pub file: PathBuf,
+    /// Its text.
+    pub text: String,
+}
+
+/// Reads and parses a scenario file.
+pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.to_path_buf(),
+        position: None,
+        entry: String::new(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    parse(&text, path)
+}
+
+/// Parses scenario text; `file` is only used in errors.
+pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
+    let scenario: Scenario = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(text)
+        .map_err(|e| ScenarioError {
+            file: file.to_path_buf(),
+            position: Some((e.span.start.line, e.span.start.col)),
+            entry: String::new(),
+            message: e.code.to_string(),
+        })?;
+    Ok(Loaded {
+        scenario,
+        file: file.to_path_buf(),
+        text: text.to_string(),
+    })
+}
+
+/// A simulation ready to run, with its observers and plan.
+pub struct Built {
+    /// The simulation, bodies and supports spawned, laws set.
+    pub sim: Simulation,
+    /// The observers, built from the registry.
+    pub observers: Vec<Box<dyn Observer>>,
+    /// Duration, output interval, stop criterion.
+    pub plan: RunPlan,
+    /// Critical time step (s), if there is a free body and a law.
+    pub critical_dt: Option<Real>,
+}
+
+impl Loaded {
+    /// An error at the place where the needles occur one after the other in the text.
+    fn err(&self, entry: String, needles: &[&str], message: impl Into<String>) -> ScenarioError {
+        ScenarioError {
+            file: self.file.clone(),
+            position: locate(&self.text, needles),
+            entry,
+            message: message.into(),
+        }
+    }
+
+    /// Builds the simulation: checks every name, value and domain, computes the mass properties
+    /// of each free shape (in its principal frame), spawns everything and checks the time step.
+    pub fn build(&self) -> Result<Built, ScenarioError> {
+        let s = &self.scenario;
+        let positive = |x: f64| x > 0.0 && x.is_finite();
+        for (field, v) in [
+            ("dt", s.dt),
+            ("duration", s.duration),
+            ("output_interval", s.output_interval),
+        ] {
+            if !positive(v) {
+                return Err(self.err(
+                    field.into(),
+                    &[field],
+                    format!("must be a positive number of seconds, got {v}"),
+                ));
+            }
+        }
+        if !positive(s.verlet_margin) {
+            return Err(self.err(
+                "verlet_margin".into(),
+                &["verlet_margin"],
+                "must be a positive length (m)",
+            ));
+        }
+
+        // Materials.
+        let mut materials: HashMap<&str, u16> = HashMap::new();
+        for (k, m) in s.materials.iter().enumerate() {
+            if materials.insert(m.name.as_str(), k as u16).is_some() {
+                return Err(self.err(
+                    format!("materials[{k}]"),
+                    &["materials", &quoted(&m.name)],
+                    format!("material `{}` is defined twice", m.name),
+                ));
+            }
+            if let Some(d) = m.density {
+                if !positive(d) {
+                    return Err(self.err(
+                        format!("materials[{k}].density"),
+                        &["materials", &quoted(&m.name), "density"],
+                        format!("density must be > 0 kg/m^3, got {d}"),
+                    ));
+                }
+            }
+        }
+        let material = |name: &str, entry: String, at: &[&str]| {
+            materials.get(name).copied().ok_or_else(|| {
+                let known: Vec<_> = s.materials.iter().map(|m| m.name.as_str()).collect();
+                self.err(
+                    entry,
+                    at,
+                    format!("unknown material `{name}`; defined: {}", known.join(", ")),
+                )
+            })
+        };
+
+        // Shapes.
+        let mut shapes: BTreeMap<&str, SpheroPolyhedron> = BTreeMap::new();
+        for (name, def) in &s.shapes {
+            let shape = make_shape(def).map_err(|e| {
+                self.err(format!("shapes[\"{name}\"]"), &["shapes", &quoted(name)], e)
+            })?;
+            shapes.insert(name.as_str(), shape);
+        }
+        let shape = |name: &str, entry: String, at: &[&str]| {
+            shapes.get(name).ok_or_else(|| {
+                let known: Vec<_> = shapes.keys().copied().collect();
+                self.err(
+                    entry,
+                    at,
+                    format!("unknown shape `{name}`; defined: {}", known.join(", ")),
+                )
+            })
+        };
+
+        let settings = SolverSettings {
+            dt: s.dt,
+            gravity: v3(s.gravity),
+            verlet_margin: s.verlet_margin,
+        };
+        let names: Vec<String> = s.materials.iter().map(|m| m.name.clone()).collect();
+        let mut sim = Simulation::new(settings, names)
+            .map_err(|e| self.err(String::new(), &[], e.to_string()))?;
+
+        // Supports: their shapes as given.
+        let mut support_materials = Vec::new();
+        let mut support_shapes: HashMap<&str, talus_core::ShapeRef> = HashMap::new();
+        for (k, d) in s.supports.iter().enumerate() {
+            let at = ["supports", &quoted(&d.name)];
+            let entry = format!("supports[{k}]");
+            let m = material(&d.material, entry.clone(), &at)?;
+            let sh = shape(&d.shape, entry.clone(), &at)?;
+            let sref = *support_shapes
+                .entry(d.shape.as_str())
+                .or_insert_with(|| sim.add_shape(sh.clone()));
+            let orientation =
+                rotation(&d.orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
+            if let Some(t) = d.removed_at {
+                if !(t >= 0.0 && t.is_finite()) {
+                    return Err(self.err(
+                        format!("{entry}.removed_at"),
+                        &at,
+                        "removal time must be >= 0 s",
+                    ));
+                }
+            }
+            sim.spawn_support(
+                &d.name,
+                sref,
+                m,
+                Pose {
+                    position: v3(d.position),
+                    orientation,
+                },
+                Velocity {
+                    linear: v3(d.velocity),
+                    angular: v3(d.angular_velocity),
+                },
+                d.removed_at,
+            );
+            support_materials.push(m);
+        }
+
+        // Free bodies: each (shape, material) gets its mass properties once, and its shape is
+        // moved into the principal frame.
+        let mut free: HashMap<(String, u16), (talus_core::ShapeRef, MassProperties)> =
+            HashMap::new();
+        let mut free_materials = Vec::new();
+        for (k, def) in s.bodies.iter().enumerate() {
+            let entry = format!("bodies[{k}]");
+            let (shape_name, material_name) = match def {
+                BodiesDef::Body {
+                    shape, material, ..
+                }
+                | BodiesDef::Lattice {
+                    shape, material, ..
+                } => (shape, material),
+            };
+            let at = ["bodies", &quoted(shape_name)];
+            let m = material(material_name, entry.clone(), &at)?;
+            let density = s.materials[m as usize].density.ok_or_else(|| {
+                self.err(
+                    entry.clone(),
+                    &["materials", &quoted(material_name)],
+                    format!("material `{material_name}` of free bodies needs a density (kg/m^3)"),
+                )
+            })?;
+            let sh = shape(shape_name, entry.clone(), &at)?;
+            let key = (shape_name.clone(), m);
+            if !free.contains_key(&key) {
+                let mp = MassProperties::integrate(sh, density, 256);
+                let to_principal = mp.principal_frame.inverse();
+                let com = mp.centre_of_mass;
+                let principal = sh.transformed(|v| to_principal * (v - com));
+                free.insert(key.clone(), (sim.add_shape(principal), mp));
+            }
+            let (sref, mp) = free[&key];
+            let inertia = Inertia {
+                mass: mp.mass,
+                principal: mp.principal_inertia,
+            };
+            // A body placed with orientation R in its shape's frame has principal orientation
+            // R * principal_frame, and its centre of mass at position + R com.
+            let place = |position: Vector, r: Rotation| Pose {
+                position: position + r * mp.centre_of_mass,
+                orientation: r * mp.principal_frame,
+            };
+            match def {
+                BodiesDef::Body {
+                    position,
+                    orientation,
+                    velocity,
+                    angular_velocity,
+                    ..
+                } => {
+                    let r = rotation(orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    sim.spawn_body(
+                        sref,
+                        m,
+                        place(v3(*position), r),
+                        Velocity {
+                            linear: v3(*velocity),
+                            angular: v3(*angular_velocity),
+                        },
+                        inertia,
+                    );
+                    free_materials.push(m);
+                }
+                BodiesDef::Lattice {
+                    origin,
+                    spacing,
+                    counts,
+                    limit,
+                    frame,
+                    random_orientation_seed,
+                    velocity,
+                    ..
+                } => {
+                    let frame = rotation(frame).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    let mut rng = random_orientation_seed.map(rng::SplitMix64::new);
+                    let max = limit.unwrap_or(u32::MAX) as u64;
+                    let mut placed = 0u64;
+                    'sites: for c in 0..counts[2] {
+                        for b in 0..counts[1] {
+                            for a in 0..counts[0] {
+                                if placed >= max {
+                                    break 'sites;
+                                }
+                                let offset = Vector::new(
+                                    a as Real * spacing[0],
+                                    b as Real * spacing[1],
+                                    c as Real * spacing[2],
+                                );
+                                let r = match rng.as_mut() {
+                                    Some(g) => g.rotation(),
+                                    None => Rotation::identity(),
+                                };
+                                sim.spawn_body(
+                                    sref,
+                                    m,
+                                    place(v3(*origin) + frame * offset, r),
+                                    Velocity {
+                                        linear: v3(*velocity),
+                                        angular: Vector::zeros(),
+                                    },
+                                    inertia,
+                                );
+                                placed += 1;
+                                free_materials.push(m);
+                            }
+                        }
+                    }
+                    if let Some(l) = limit {
+                        if placed < *l as u64 {
+                            return Err(self.err(
+                                format!("{entry}.limit"),
+                                &at,
+                                format!(
+                                    "the lattice has only {placed} sites, fewer than limit = {l}"
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+
+        // Contact laws per material pair.
+        let mut seen = HashMap::new();
+        for (k, c) in s.contacts.iter().enumerate() {
+            let entry = format!("contacts[{k}]");
+            let law_at = |k: usize| -> Vec<&str> {
+                std::iter::once("contacts")
+                    .chain(std::iter::repeat_n("law", k + 1))
+                    .collect()
+            };
+            let at = law_at(k);
+            let a = material(&c.materials.0, format!("{entry}.materials"), &at)?;
+            let b = material(&c.materials.1, format!("{entry}.materials"), &at)?;
+            if let Some(prev) = seen.insert((a.min(b), a.max(b)), k) {
+                return Err(self.err(
+                    entry,
+                    &at,
+                    format!(
+                        "materials ({}, {}) already have a law in contacts[{prev}]",
+                        c.materials.0, c.materials.1
+                    ),
+                ));
+            }
+            let given =
+                numeric_map(&c.params).map_err(|e| self.err(format!("{entry}.params"), &at, e))?;
+            let law = talus_core::law::build_law(&c.law, &given).map_err(|e| {
+                // Point at the parameter named in the message, when there is one.
+                let mut needles = at.clone();
+                let named: Option<&str> = given
+                    .keys()
+                    .find(|p| e.contains(&format!("`{p}`")))
+                    .map(|p| p.as_str());
+                if let Some(p) = named {
+                    needles.push(p);
+                }
+                self.err(
+                    format!(
+                        "{entry}{}",
+                        named.map(|p| format!(".params.{p}")).unwrap_or_default()
+                    ),
+                    &needles,
+                    e,
+                )
+            })?;
+            sim.set_law(a, b, &c.law, law, c.share_stiffness);
+        }
+        // Every pair of materials that can meet needs a law: free-free and free-support.
+        free_materials.sort_unstable();
+        let lone = |m: u16| free_materials.iter().filter(|&&x| x == m).count() == 1;
+        let lone: Vec<u16> = free_materials
+            .iter()
+            .copied()
+            .filter(|&m| lone(m))
+            .collect();
+        free_materials.dedup();
+        support_materials.sort_unstable();
+        support_materials.dedup();
+        for &a in &free_materials {
+            for &b in free_materials.iter().chain(&support_materials) {
+                let single_body = a == b && lone.contains(&a);
+                if sim.law_name(a, b).is_none() && !single_body {
+                    let (na, nb) = (&s.materials[a as usize].name, &s.materials[b as usize].name);
+                    return Err(self.err(
+                        "contacts".into(),
+                        &["contacts"],
+                        format!(
+                            "no contact law for materials ({na}, {nb}): add an entry to `contacts`"
+                        ),
+                    ));
+                }
+            }
+        }
+
+        // Observers.
+        let mut observers = Vec::new();
+        for (k, o) in s.observers.iter().enumerate() {
+            let entry = format!("observers[{k}]");
+            let at = ["observers", &quoted(&o.name)];
+            let given = match &o.params {
+                Some(v) => {
+                    numeric_map(v).map_err(|e| self.err(format!("{entry}.params"), &at, e))?
+                }
+                None => BTreeMap::new(),
+            };
+            observers.push(build_observer(&o.name, &given).map_err(|e| self.err(entry, &at, e))?);
+        }
+
+        let critical_dt = sim.critical_time_step();
+        sim.check_time_step()
+            .map_err(|e| self.err("dt".into(), &["dt"], e.to_string()))?;
+        let plan = RunPlan {
+            duration: s.duration,
+            output_interval: s.output_interval,
+            rest_threshold: s
+                .stop_at_rest
+                .as_ref()
+                .map(|r| (r.kinetic_energy, r.after_s)),
+        };
+        Ok(Built {
+            sim,
+            observers,
+            plan,
+            critical_dt,
+        })
+    }
+}
+
+fn quoted(s: &str) -> String {
+    format!("\"{s}\"")
+}
+
+fn v3(a: Vec3) -> Vector {
+    Vector::new(a[0], a[1], a[2])
+}
+
+/// The rotation an [`Orientation`] stands for.
+pub fn rotation(o: &Orientation) -> Result<Rotation, String> {
+    match o {
+        Orientation::Identity => Ok(Rotation::identity()),
+        Orientation::AxisAngle { axis, degrees } => {
+            let a = v3(*axis);
+            if !(a.norm() > 0.0) || !degrees.is_finite() {
+                return Err("an AxisAngle needs a non-zero axis and a finite angle".into());
+            }
+            Ok(Rotation::from_axis_angle(
+                &nalgebra_unit(a),
+                degrees.to_radians(),
+            ))
+        }
+        Orientation::Quaternion { w, i, j, k } => {
+            let q = talus_core::geometry::math::Quaternion::new(*w, *i, *j, *k);
+            if !(q.norm() > 0.0) {
+                return Err("a Quaternion must not be zero".into());
+            }
+            Ok(Rotation::from_quaternion(q))
+        }
+    }
+}
+
+fn nalgebra_unit(a: Vector) -> talus_core::geometry::math::UnitVector {
+    talus_core::geometry::math::UnitVector::new_normalize(a)
+}
+
+fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
+    let r = match def {
+        ShapeDef::RoundedBox { size, radius } => SpheroPolyhedron::rounded_box(v3(*size), *radius),
+        ShapeDef::Sphere { radius } => SpheroPolyhedron::sphere(*radius),
+        ShapeDef::Board {
+            length,
+            width,
+            radius,
+        } => {
+            if !(*length > 0.0 && *width > 0.0) {
+                return Err(format!(
+                    "a board needs a positive length and width (m), got {length} x {width}"
+                ));
+            }
+            SpheroPolyhedron::board(*length, *width, *radius)
+        }
+        ShapeDef::Polyhedron {
+            vertices,
+            faces,
+            edges,
+            radius,
+        } => SpheroPolyhedron::new(
+            vertices.iter().map(|v| v3(*v)).collect(),
+            faces,
+            edges,
+            *radius,
+        ),
+    };
+    r.map_err(|e| e.to_string())
+}
+
+/// A `(name: number, ...)` or `{"name": number}` value as a map of numbers.
+fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
+    let ron::Value::Map(m) = v else {
+        return Err("parameters must be written `(name: value, ...)`".into());
+    };
+    let mut out = BTreeMap::new();
+    for (k, v) in m.iter() {
+        let ron::Value::String(name) = k else {
+            return Err("parameter names must be identifiers".into());
+        };
+        let x = match v {
+            ron::Value::Number(n) => n.into_f64(),
+            _ => return Err(format!("parameter `{name}` must be a number")),
+        };
+        out.insert(name.clone(), x);
+    }
+    Ok(out)
+}
+
+/// Line and column (1-based) of the last of `needles`, each searched after the previous one
+/// (outside comments); `None` if one is missing.
+pub fn locate(text: &str, needles: &[&str]) -> Option<(usize, usize)> {
+    if needles.is_empty() {
+        return None;
+    }
+    // Blank out line comments so that names inside them are not matched.
+    let clean: String = text
+        .lines()
+        .map(|l| match l.find("//") {
+            Some(p) => format!("{}{}", &l[..p], " ".repeat(l.len() - p)),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut at = 0;
+    for n in needles {
+        at += clean[at..].find(n)?
+            + if n == needles.last().unwrap() {
+                0
+            } else {
+                n.len()
+            };
+    }
+    let line = clean[..at].matches('\n').count() + 1;
+    let col = at - clean[..at].rfind('\n').map_or(0, |p| p + 1) + 1;
+    Some((line, col))
+}

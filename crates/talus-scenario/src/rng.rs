@@ -1,0 +1,45 @@
+//! A small, fully specified random generator, so that a seed gives the same packing on every
+//! machine and with every version of the dependencies.
+
+use talus_core::{Real, Rotation};
+
+/// SplitMix64 (Steele, Lea, Flood 2014): 64-bit state, one multiply-xorshift chain per draw.
+#[derive(Clone, Debug)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        SplitMix64 { state: seed }
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in [0, 1).
+    pub fn uniform(&mut self) -> Real {
+        (self.next_u64() >> 11) as Real / (1u64 << 53) as Real
+    }
+
+    /// A rotation uniformly distributed over SO(3) (Shoemake 1992).
+    pub fn rotation(&mut self) -> Rotation {
+        use std::f64::consts::TAU;
+        let (u1, u2, u3) = (self.uniform(), self.uniform(), self.uniform());
+        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+        let q = nalgebra::Quaternion::new(
+            a * (TAU * u2).sin(),
+            a * (TAU * u2).cos(),
+            b * (TAU * u3).sin(),
+            b * (TAU * u3).cos(),
+        );
+        Rotation::from_quaternion(q)
+    }
+}

@@ -1,0 +1,214 @@
+//! The scenario file, as written by the user (RON). Every length in m, time in s, mass in kg,
+//! angle in degrees where the field name says so.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A 3-vector written `(x, y, z)`.
+pub type Vec3 = [f64; 3];
+
+/// A whole scenario.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used in reports.
+    pub name: String,
+    /// What the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Time step (s); refused above the critical step.
+    pub dt: f64,
+    /// Simulated time to run (s).
+    pub duration: f64,
+    /// Simulated time between two outputs (s).
+    pub output_interval: f64,
+    /// Gravitational acceleration (m/s^2).
+    #[serde(default = "default_gravity")]
+    pub gravity: Vec3,
+    /// Verlet-list margin (m).
+    #[serde(default = "default_margin")]
+    pub verlet_margin: f64,
+    /// Stop when the kinetic energy falls below `kinetic_energy` (J) after `after_s` (s).
+    #[serde(default)]
+    pub stop_at_rest: Option<RestCriterion>,
+    /// Materials, by name.
+    pub materials: Vec<MaterialDef>,
+    /// Shapes, by name.
+    pub shapes: BTreeMap<String, ShapeDef>,
+    /// Fixed or driven bodies.
+    #[serde(default)]
+    pub supports: Vec<SupportDef>,
+    /// Free bodies: explicit, or placed by a generator.
+    #[serde(default)]
+    pub bodies: Vec<BodiesDef>,
+    /// Contact law per pair of materials.
+    pub contacts: Vec<ContactDef>,
+    /// Observers attached to the run.
+    #[serde(default)]
+    pub observers: Vec<ObserverDef>,
+}
+
+fn default_gravity() -> Vec3 {
+    [0.0, -9.81, 0.0]
+}
+fn default_margin() -> f64 {
+    5e-4
+}
+
+/// When a run counts as finished before its duration: the mass is at rest.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestCriterion {
+    /// Total kinetic energy below which the mass is at rest (J).
+    pub kinetic_energy: f64,
+    /// Not before this simulated time (s).
+    #[serde(default)]
+    pub after_s: f64,
+}
+
+/// A material.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDef {
+    /// Name used by bodies, supports and contacts.
+    pub name: String,
+    /// Density (kg/m^3); needed for materials of free bodies.
+    #[serde(default)]
+    pub density: Option<f64>,
+}
+
+/// A shape.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeDef {
+    /// A box of outer size `size` (m) with rounded edges of `radius` (m).
+    RoundedBox { size: Vec3, radius: f64 },
+    /// A sphere of `radius` (m).
+    Sphere { radius: f64 },
+    /// A flat rectangular board, `length` along local x and `width` along local z (m), its outer
+    /// side towards local +y, swept by `radius` (m).
+    Board {
+        length: f64,
+        width: f64,
+        radius: f64,
+    },
+    /// A general sphero-polyhedron: core vertices (m), convex faces (vertex indices,
+    /// counter-clockwise seen from outside), sweeping radius (m).
+    Polyhedron {
+        vertices: Vec<Vec3>,
+        faces: Vec<Vec<u32>>,
+        #[serde(default)]
+        edges: Vec<[u32; 2]>,
+        radius: f64,
+    },
+}
+
+/// An orientation.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Orientation {
+    /// No rotation.
+    #[default]
+    Identity,
+    /// A rotation of `degrees` about `axis` (need not be unit).
+    AxisAngle { axis: Vec3, degrees: f64 },
+    /// A unit quaternion `w + i x + j y + k z` (normalised on reading).
+    Quaternion { w: f64, i: f64, j: f64, k: f64 },
+}
+
+/// A support: a body of infinite mass, fixed or moving at a constant velocity.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportDef {
+    /// Name (for removal and reports).
+    pub name: String,
+    /// Shape name.
+    pub shape: String,
+    /// Material name.
+    pub material: String,
+    /// Position of the shape's origin (m).
+    pub position: Vec3,
+    /// Orientation of the shape.
+    #[serde(default)]
+    pub orientation: Orientation,
+    /// Prescribed velocity (m/s).
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Prescribed angular velocity (rad/s).
+    #[serde(default)]
+    pub angular_velocity: Vec3,
+    /// Simulated time (s) at which it is removed (the gate of a box).
+    #[serde(default)]
+    pub removed_at: Option<f64>,
+}
+
+/// Free bodies.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum BodiesDef {
+    /// One body.
+    Body {
+        shape: String,
+        material: String,
+        /// Centre of mass (m).
+        position: Vec3,
+        #[serde(default)]
+        orientation: Orientation,
+        /// (m/s)
+        #[serde(default)]
+        velocity: Vec3,
+        /// (rad/s), world frame.
+        #[serde(default)]
+        angular_velocity: Vec3,
+    },
+    /// Bodies on a lattice: site `(a, b, c)` is at `origin + frame (a dx, b dy, c dz)`.
+    Lattice {
+        shape: String,
+        material: String,
+        /// Centre of the first site (m).
+        origin: Vec3,
+        /// Site spacing along the lattice axes (m).
+        spacing: Vec3,
+        /// Number of sites along each axis.
+        counts: [u32; 3],
+        /// Stop after this many bodies (default: all sites).
+        #[serde(default)]
+        limit: Option<u32>,
+        /// Orientation of the lattice axes in the world.
+        #[serde(default)]
+        frame: Orientation,
+        /// Uniformly random orientations from this seed; `None` keeps every body unrotated.
+        #[serde(default)]
+        random_orientation_seed: Option<u64>,
+        /// Initial velocity of every body (m/s).
+        #[serde(default)]
+        velocity: Vec3,
+    },
+}
+
+/// The contact law of one pair of materials.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactDef {
+    /// The two materials (in either order).
+    pub materials: (String, String),
+    /// Registered law name (`talus plugins` lists them).
+    pub law: String,
+    /// The law's parameters, `(name: value, ...)`, SI units.
+    pub params: ron::Value,
+    /// Share the stiffness among the active points of a body pair (divide by their number)
+    /// instead of the paper's full stiffness at every point.
+    #[serde(default)]
+    pub share_stiffness: bool,
+}
+
+/// An observer with its parameters.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObserverDef {
+    /// Registered observer name.
+    pub name: String,
+    /// Its parameters, `(name: value, ...)`.
+    #[serde(default)]
+    pub params: Option<ron::Value>,
+}
