@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-mod run;
+use talus::run;
 
 /// Discrete-element simulation of rock avalanches with sphero-polyhedral blocks.
 #[derive(Parser)]

@@ -110,6 +110,10 @@ pub(crate) struct Solver {
     pub despawn: Vec<Entity>,
     pub rebuilds: u64,
     pub times: PhaseTimes,
+    /// Earliest removal time of a support still in the world (s).
+    pub next_removal: Option<Real>,
+    /// The thread pool every parallel loop of the solver runs in.
+    pub pool: std::sync::Arc<rayon::ThreadPool>,
 }
 
 impl Solver {
@@ -169,6 +173,8 @@ impl Simulation {
                 despawn: Vec::new(),
                 rebuilds: 0,
                 times: PhaseTimes::default(),
+                next_removal: None,
+                pool: std::sync::Arc::new(make_pool(0)?),
             },
         })
     }
@@ -263,6 +269,17 @@ impl Simulation {
     pub fn law_name(&self, a: u16, b: u16) -> Option<&str> {
         let class = self.solver.ledger.class(a, b);
         self.solver.class_law[class].map(|l| self.solver.laws[l as usize].name.as_str())
+    }
+
+    /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
+        self.solver.pool = std::sync::Arc::new(make_pool(threads)?);
+        Ok(())
+    }
+
+    /// Number of threads the solver runs on.
+    pub fn threads(&self) -> usize {
+        self.solver.pool.current_num_threads()
     }
 
     /// The ECS world (read).
@@ -369,12 +386,23 @@ impl Simulation {
     /// Advances by `steps` time steps, calling the per-step hooks of `observers`, then
     /// synchronises the world. Supports whose removal time comes are removed on the way.
     pub fn advance(&mut self, steps: u64, observers: &mut [Box<dyn Observer>]) {
+        // Inside the pool, the many small parallel loops of a step do not pay for waking a
+        // worker from outside each time.
+        let pool = self.solver.pool.clone();
+        pool.install(|| self.advance_in_pool(steps, observers));
+    }
+
+    fn advance_in_pool(&mut self, steps: u64, observers: &mut [Box<dyn Observer>]) {
         self.gather();
         let every: Vec<usize> = (0..observers.len())
             .filter(|&k| observers[k].every_step())
             .collect();
         for _ in 0..steps {
-            if self.remove_due_supports() {
+            let due = self
+                .solver
+                .next_removal
+                .is_some_and(|t| self.solver.time + 0.5 * self.solver.settings.dt >= t);
+            if due && self.remove_due_supports() {
                 self.gather();
             }
             self.step();
@@ -450,6 +478,12 @@ impl Simulation {
             s.feats = Features::layout(&s.bodies, &s.shapes);
             s.structure_dirty = false;
             s.list_valid = false;
+            s.next_removal = self
+                .world
+                .query::<&Support>()
+                .iter()
+                .filter_map(|sp| sp.removed_at)
+                .reduce(Real::min);
         } else {
             for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
                 let fresh = body_state(&self.world, e);
@@ -626,6 +660,13 @@ impl Simulation {
             dissipation,
         }
     }
+}
+
+fn make_pool(threads: usize) -> Result<rayon::ThreadPool, SimulationError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SimulationError::BadSetting(format!("cannot start {threads} threads: {e}")))
 }
 
 /// The solver's view of one entity.

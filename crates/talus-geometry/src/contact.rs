@@ -115,7 +115,7 @@ pub fn vertex_face(sv: &PosedShape, v: u32, sf: &PosedShape, f: u32) -> Option<S
     let a0 = sf.vertices[sf.shape.face(f)[0] as usize];
     let s = (p - a0).dot(&n);
     let (rv, rf) = (sv.shape.radius(), sf.shape.radius());
-    if !(s > 0.0 && s < rv + rf) || !inside_face(&p, sf, f) {
+    if !(s > 0.0 && s < rv + rf && inside_face(&p, sf, f)) {
         return None;
     }
     Some(geometry(p, rv, p - n * s, rf, n, s))

@@ -104,7 +104,7 @@ fn brick_on_brick_face_to_face_gives_overlap_polygon_corners() {
 
     // Turned by 30 deg about the vertical as well: the overlap polygon now has corners at
     // crossings of the edges too, and every point is a vertex-face or an edge-edge one.
-    let turned = Rotation::from_axis_angle(&Vector::y_axis(), 0.5236) * flat;
+    let turned = Rotation::from_axis_angle(&Vector::y_axis(), std::f64::consts::FRAC_PI_6) * flat;
     let upper = PosedBuffers::new(&b, Vector::new(0.006, 0.008 - h, 0.002), turned);
     let contacts = all_contacts(&upper.view(&b), &lower.view(&b));
     let ee = contacts
@@ -128,7 +128,7 @@ fn brick_on_brick_face_to_face_gives_overlap_polygon_corners() {
         .collect();
     let hull_area = convex_area(&pts);
     let (cx, cz) = (0.006, 0.002);
-    let (c30, s30) = (0.5236f64.cos(), 0.5236f64.sin());
+    let (c30, s30) = (std::f64::consts::FRAC_PI_6.cos(), std::f64::consts::FRAC_PI_6.sin());
     let n = 600;
     let mut inside = 0usize;
     for a in 0..n {

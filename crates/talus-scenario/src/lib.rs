@@ -491,6 +491,9 @@ pub fn rotation(o: &Orientation) -> Result<Rotation, String> {
             }
             Ok(Rotation::from_quaternion(q))
         }
+        Orientation::Sequence(list) => list
+            .iter()
+            .try_fold(Rotation::identity(), |acc, o| Ok(rotation(o)? * acc)),
     }
 }
 
@@ -564,13 +567,11 @@ pub fn locate(text: &str, needles: &[&str]) -> Option<(usize, usize)> {
         .collect::<Vec<_>>()
         .join("\n");
     let mut at = 0;
-    for n in needles {
-        at += clean[at..].find(n)?
-            + if n == needles.last().unwrap() {
-                0
-            } else {
-                n.len()
-            };
+    for (k, n) in needles.iter().enumerate() {
+        at += clean[at..].find(n)?;
+        if k + 1 < needles.len() {
+            at += n.len();
+        }
     }
     let line = clean[..at].matches('\n').count() + 1;
     let col = at - clean[..at].rfind('\n').map_or(0, |p| p + 1) + 1;

@@ -114,6 +114,8 @@ pub enum Orientation {
     AxisAngle { axis: Vec3, degrees: f64 },
     /// A unit quaternion `w + i x + j y + k z` (normalised on reading).
     Quaternion { w: f64, i: f64, j: f64, k: f64 },
+    /// The rotations of the list applied one after the other, the first one first.
+    Sequence(Vec<Orientation>),
 }
 
 /// A support: a body of infinite mass, fixed or moving at a constant velocity.

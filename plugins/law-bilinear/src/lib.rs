@@ -81,13 +81,22 @@ impl ContactLaw for Bilinear {
         let n = kin.normal;
         let h = kin.overlap;
 
-        // Normal: incremental loading, unloading on the line en2 kn h.
+        // Normal: incremental loading, unloading on the line en2 kn h. Whether the overlap grows
+        // *now* is judged from its rate extrapolated to the current time, dh + (dh - dh_prev)/2:
+        // the backward difference alone lags half a step, which switches branches late and
+        // biases the restitution by about (1 - en2) (omega dt)^2 / 2.
         let dh = h - st.overlap;
         let fn_prev = st.normal_force;
-        let fn_new = if dh >= 0.0 {
+        let seen = st.extra[1] > 0.0;
+        let rate = if seen {
+            dh + 0.5 * (dh - st.extra[0])
+        } else {
+            dh
+        };
+        let fn_new = if rate >= 0.0 {
             fn_prev + kn * dh
         } else {
-            fn_prev.min(self.en2 * kn * h)
+            (fn_prev + kn * dh.max(0.0)).min(self.en2 * kn * h)
         };
         let on_unloading_line = fn_new.min(self.en2 * kn * h);
         let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
@@ -110,7 +119,7 @@ impl ContactLaw for Bilinear {
             normal: n,
             normal_force: fn_new,
             tangential_force: ft_new,
-            extra: st.extra,
+            extra: [dh, 1.0],
             stored_normal: stored_n,
             stored_tangential: stored_t,
         };

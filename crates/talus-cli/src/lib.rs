@@ -1,0 +1,4 @@
+//! The `talus` command line, as a library so that the validation suite in `tests/` can drive
+//! runs in-process. The binary is `main.rs`.
+
+pub mod run;

@@ -1,0 +1,102 @@
+//! Friction on inclines (physics.md, "Closed forms"): a brick slides down a 45 deg board with
+//! a = g (sin t - mu cos t) and sticks on a 20 deg one; a sphere rolls without slip with
+//! a = 5/7 g sin t when tan t <= 3.5 mu, and a sphere launched sliding ends rolling at 5/7 of
+//! its speed.
+
+mod common;
+use common::*;
+use talus_core::Vector;
+
+const G: f64 = 9.81;
+
+/// Downhill unit vector of a board turned by -t about z.
+fn downhill(t_deg: f64) -> Vector {
+    let t = t_deg.to_radians();
+    Vector::new(t.cos(), -t.sin(), 0.0)
+}
+
+/// Mean acceleration along `dir` between times t1 and t2 (s), from the velocities there.
+fn acceleration(name: &str, edits: &[(&str, &str)], dir: &Vector, t1: f64, t2: f64) -> f64 {
+    let mut b = build(name, edits);
+    let dt = b.sim.settings().dt;
+    b.sim.advance((t1 / dt).round() as u64, &mut []);
+    let v1 = speed_along(&b.sim, dir);
+    b.sim.advance(((t2 - t1) / dt).round() as u64, &mut []);
+    let v2 = speed_along(&b.sim, dir);
+    (v2 - v1) / (t2 - t1)
+}
+
+#[test]
+fn brick_slides_down_45_deg_at_g_sin_minus_mu_cos() {
+    let a = acceleration("brick-slide-45.ron", &[], &downhill(45.0), 0.05, 0.2);
+    let t = 45f64.to_radians();
+    let expected = G * (t.sin() - 0.46 * t.cos());
+    assert!((expected - 3.746).abs() < 1e-3);
+    assert!(
+        (a - expected).abs() < 0.01 * expected,
+        "a = {a} m/s2, expected {expected}"
+    );
+}
+
+#[test]
+fn brick_sticks_on_20_deg() {
+    // The same brick on a 20 deg board (tan 20 = 0.36 < mu = 0.46), placed touching it.
+    let t = 20f64.to_radians();
+    let (n, d) = (Vector::new(t.sin(), t.cos(), 0.0), downhill(20.0));
+    let p = -d * 0.3 + n * 0.005;
+    let position = format!("position: ({:.8}, {:.8}, 0.0)", p.x, p.y);
+    let edits = [
+        ("degrees: -45.0))]", "degrees: -20.0))]"),
+        ("degrees: -45.0)])", "degrees: -20.0)])"),
+        (
+            "position: (-0.20859650, 0.21566757, 0.0)",
+            position.as_str(),
+        ),
+    ];
+    let mut b = build("brick-slide-45.ron", &edits);
+    let start = only_body(&b.sim).0.position;
+    b.sim.advance(20_000, &mut []);
+    let (pose, vel, _) = only_body(&b.sim);
+    let slid = (pose.position - start).dot(&d);
+    // Elastic creep of the tangential springs: m g sin t / (4 kt) = 0.12 um; allow 10 um.
+    assert!(slid.abs() < 1e-5, "slid {slid} m in 0.2 s");
+    assert!(
+        vel.linear.norm() < 1e-3,
+        "still moving at {} m/s",
+        vel.linear.norm()
+    );
+}
+
+#[test]
+fn sphere_rolls_down_20_deg_at_five_sevenths_g_sin() {
+    let t = 20f64.to_radians();
+    assert!(t.tan() <= 3.5 * 0.46);
+    let a = acceleration("sphere-roll-20.ron", &[], &downhill(20.0), 0.05, 0.2);
+    let expected = 5.0 / 7.0 * G * t.sin();
+    assert!(
+        (a - expected).abs() < 0.01 * expected,
+        "a = {a} m/s2, expected {expected}"
+    );
+}
+
+#[test]
+fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
+    let mut b = build("sphere-launch.ron", &[]);
+    let v0 = speed_along(&b.sim, &Vector::x());
+    // Sliding lasts 2 v0 / (7 mu g) = 0.063 s; average the speed over the last 0.05 s of 0.2 s.
+    b.sim.advance(15_000, &mut []);
+    let mut sum = 0.0;
+    for _ in 0..50 {
+        b.sim.advance(100, &mut []);
+        sum += speed_along(&b.sim, &Vector::x());
+    }
+    let v = sum / 50.0;
+    let (_, vel, _) = only_body(&b.sim);
+    // Rolling: the contact point is at rest, v = omega r (sphere radius 10 mm, contact mid-overlap).
+    assert!((vel.angular.z * -0.01 - vel.linear.x).abs() < 0.01 * v0);
+    assert!(
+        (v / v0 - 5.0 / 7.0).abs() < 0.01 * 5.0 / 7.0,
+        "v / v0 = {}, expected 5/7",
+        v / v0
+    );
+}
