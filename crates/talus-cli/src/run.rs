@@ -20,6 +20,10 @@ struct Summary {
     at_rest: bool,
     threads: usize,
     list_rebuilds: u64,
+    /// Wall-clock seconds per phase: rebuild, contacts, integration, observers.
+    phase_s: [f64; 4],
+    /// Candidate and active sub-contacts at the end.
+    subcontacts: (usize, usize),
     /// Largest |potential + kinetic + stored + dissipated - initial| over the samples, as a
     /// fraction of the initial potential energy drop available (J/J); null without gravity work.
     energy_balance_error: Option<f64>,
@@ -110,6 +114,11 @@ pub fn run(path: &Path, out: Option<&Path>, quiet: bool) -> ExitCode {
         at_rest: stats.at_rest,
         threads: rayon_threads(),
         list_rebuilds: built.sim.list_rebuilds(),
+        phase_s: {
+            let t = built.sim.phase_times();
+            [t.rebuild, t.contacts, t.integration, t.observers].map(|d| d.as_secs_f64())
+        },
+        subcontacts: built.sim.subcontact_counts(),
         energy_balance_error: (peak_drop > 0.0).then(|| worst / peak_drop),
         final_budget: built.sim.budget(),
     };

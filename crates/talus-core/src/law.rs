@@ -30,6 +30,24 @@ pub struct ContactKinematics {
     pub stiffness_share: Real,
 }
 
+impl ContactKinematics {
+    /// Relative normal displacement of the step (m), positive when the bodies approach:
+    /// `-(v . n) dt`. The work of the normal force over the step is the trapezoid of the forces
+    /// times this (not times the change of overlap, which differs for a sub-contact born with
+    /// some overlap when another one ends, e.g. a vertex passing from an edge to a face).
+    #[inline]
+    pub fn normal_approach(&self) -> Real {
+        -self.relative_velocity.dot(&self.normal) * self.dt
+    }
+
+    /// Relative tangential displacement of the step (m), of body `i` with respect to `j`.
+    #[inline]
+    pub fn tangential_displacement(&self) -> Vector {
+        let v = self.relative_velocity;
+        (v - self.normal * self.normal.dot(&v)) * self.dt
+    }
+}
+
 /// The history of one sub-contact, owned by the solver and handed to its law at every step.
 /// A new identity starts from `ContactState::default()` (zero force, zero previous overlap).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]

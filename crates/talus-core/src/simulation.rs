@@ -17,7 +17,7 @@ use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
 use crate::observer::{Observer, StepView, SubContactView};
 use crate::verlet::{
-    max_displacement, BodyState, ContactTable, EvalContext, Features, LawEntry, ShapeEntry,
+    BodyState, ContactTable, EvalContext, Features, LawEntry, Margins, ShapeEntry,
 };
 use crate::{Real, Rotation, Vector};
 use hecs::Entity;
@@ -32,10 +32,13 @@ pub struct SolverSettings {
     pub dt: Real,
     /// Gravitational acceleration (m/s^2), world frame.
     pub gravity: Vector,
-    /// Verlet-list margin (m): feature pairs closer than the sum of radii plus this are listed;
-    /// the list is rebuilt when some body has moved by half of it. Larger margins rebuild less
-    /// often but evaluate more candidates.
-    pub verlet_margin: Real,
+    /// Level-1 Verlet margin (m): body pairs whose bounding spheres are closer than this are
+    /// listed; the list is rebuilt when two bodies may have approached by it.
+    pub pair_margin: Real,
+    /// Level-2 Verlet margin (m): inside a listed pair, feature pairs closer than the sum of
+    /// radii plus this are candidates, refreshed when the two bodies may have moved relative to
+    /// each other by it. Larger margins refresh less often but evaluate more candidates.
+    pub subcontact_margin: Real,
 }
 
 impl Default for SolverSettings {
@@ -43,7 +46,8 @@ impl Default for SolverSettings {
         SolverSettings {
             dt: 1e-5,
             gravity: Vector::new(0.0, -9.81, 0.0),
-            verlet_margin: 5e-4,
+            pair_margin: 5e-3,
+            subcontact_margin: 5e-4,
         }
     }
 }
@@ -141,11 +145,15 @@ impl Simulation {
                 settings.dt
             )));
         }
-        if !(settings.verlet_margin > 0.0 && settings.verlet_margin.is_finite()) {
-            return Err(SimulationError::BadSetting(format!(
-                "verlet_margin must be > 0 m, got {}",
-                settings.verlet_margin
-            )));
+        for (name, m) in [
+            ("pair_margin", settings.pair_margin),
+            ("subcontact_margin", settings.subcontact_margin),
+        ] {
+            if !(m > 0.0 && m.is_finite()) {
+                return Err(SimulationError::BadSetting(format!(
+                    "{name} must be > 0 m, got {m}"
+                )));
+            }
         }
         if materials.is_empty() || materials.len() > u16::MAX as usize {
             return Err(SimulationError::BadSetting(
@@ -337,8 +345,48 @@ impl Simulation {
 
     /// Candidate and active sub-contacts in the Verlet list.
     pub fn subcontact_counts(&self) -> (usize, usize) {
-        let t = &self.solver.table;
-        (t.slots.len(), t.slots.iter().filter(|s| s.active).count())
+        self.solver.table.counts()
+    }
+
+    /// Level-2 refreshes (one pair's candidates listed anew) so far.
+    pub fn subcontact_refreshes(&self) -> u64 {
+        self.solver.table.refreshes
+    }
+
+    /// Active sub-contacts that an exhaustive test of every feature pair of every body pair finds
+    /// but the Verlet lists do not hold as active (after the last step): zero when the lists are
+    /// correct. Quadratic in the number of bodies: for tests.
+    pub fn missed_subcontacts(&self) -> usize {
+        use talus_geometry::contact::all_contacts_brute_force;
+        let s = &self.solver;
+        let mut active = std::collections::BTreeSet::new();
+        for p in &s.table.pairs {
+            for slot in p.slots.iter().filter(|x| x.active) {
+                active.insert((p.i, p.j, slot.cand));
+            }
+        }
+        let mut missed = 0;
+        for i in 0..s.bodies.len() {
+            for j in i + 1..s.bodies.len() {
+                let (bi, bj) = (&s.bodies[i], &s.bodies[j]);
+                if bi.support && bj.support
+                    || s.class_law[s.ledger.class(bi.material, bj.material)].is_none()
+                {
+                    continue;
+                }
+                let (shi, shj) = (
+                    &s.shapes[bi.shape as usize].shape,
+                    &s.shapes[bj.shape as usize].shape,
+                );
+                let found =
+                    all_contacts_brute_force(&s.feats.view(i, bi, shi), &s.feats.view(j, bj, shj));
+                missed += found
+                    .iter()
+                    .filter(|(c, _)| !active.contains(&(i as u32, j as u32, *c)))
+                    .count();
+            }
+        }
+        missed
     }
 
     /// Body pairs in the Verlet list.
@@ -473,7 +521,15 @@ impl Simulation {
                 }
             }
             s.table.renumber(&map, &mut s.ledger, &mut s.despawn);
-            s.bodies = order.iter().map(|&e| body_state(&self.world, e)).collect();
+            s.table.invalidate();
+            s.bodies = order
+                .iter()
+                .map(|&e| {
+                    let mut b = body_state(&self.world, e);
+                    b.core_radius = s.shapes[b.shape as usize].core_radius;
+                    b
+                })
+                .collect();
             s.order = order;
             s.feats = Features::layout(&s.bodies, &s.shapes);
             s.structure_dirty = false;
@@ -527,8 +583,8 @@ impl Simulation {
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
-        for p in &s.table.pairs {
-            for slot in &mut s.table.slots[p.start as usize..p.end as usize] {
+        for p in &mut s.table.pairs {
+            for slot in &mut p.slots {
                 if slot.active {
                     let c = SubContact {
                         body_i: s.order[p.i as usize],
@@ -536,7 +592,7 @@ impl Simulation {
                         candidate: slot.cand,
                         point: slot.point,
                         normal: slot.state.normal,
-                        overlap: slot.overlap,
+                        overlap: slot.state.overlap,
                         normal_force: slot.state.normal_force,
                         tangential_force: slot.state.tangential_force,
                     };
@@ -565,6 +621,7 @@ impl Simulation {
             if b.support {
                 b.pos += b.vel * dt;
                 b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
+                b.turned += b.angvel.norm() * dt;
                 return;
             }
             b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
@@ -576,21 +633,25 @@ impl Simulation {
             let wm = BodyState::apply_inv_inertia(&mid, &b.inv_inertia, &b.angmom);
             b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
             b.rot.renormalize();
+            b.turned += wm.norm() * dt;
             b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
         });
         s.feats.pose_all(&s.bodies, &s.shapes);
         s.times.integration += t0.elapsed();
 
         let t1 = Instant::now();
-        if !s.list_valid || max_displacement(&s.bodies, &s.shapes) > 0.5 * s.settings.verlet_margin
-        {
+        let margins = Margins {
+            pair: s.settings.pair_margin,
+            subcontact: s.settings.subcontact_margin,
+        };
+        if !s.list_valid || ContactTable::level1_stale(&s.bodies, margins.pair) {
             s.table.rebuild(
                 &mut s.bodies,
                 &s.feats,
                 &s.shapes,
                 &s.class_law,
-                &s.ledger,
-                s.settings.verlet_margin,
+                &mut s.ledger,
+                margins,
                 &mut s.despawn,
             );
             s.list_valid = true;
@@ -605,6 +666,7 @@ impl Simulation {
             shapes: &s.shapes,
             laws: &s.laws,
             dt,
+            margin: margins.subcontact,
         };
         s.table.evaluate(&ctx, s.ledger.class_count());
         s.table.reduce_onto(&mut s.bodies);
@@ -711,7 +773,10 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
         shape,
         material,
         support,
-        pos0: pose.position,
-        rot0: pose.orientation,
+        core_radius: 0.0,
+        turned: 0.0,
+        pos1: pose.position,
+        turned1: 0.0,
+        support_slack: 0.0,
     }
 }

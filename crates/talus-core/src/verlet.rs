@@ -1,12 +1,22 @@
-//! The contact table: a Verlet list of body pairs, each with its candidate sub-contacts, and the
-//! per-step evaluation of the contact forces.
+//! The contact table: a two-level Verlet list and the per-step evaluation of contact forces.
 //!
-//! Layout: pairs sorted by `(i, j)` with `i < j`; each pair owns a contiguous range of slots, one
-//! per candidate feature pair, sorted by [`Candidate`] order and carrying the sub-contact's history
-//! inline. The list stays valid while no body has moved (translation plus rotation times its core
-//! radius) by more than half the margin since the last rebuild: the distance between two features
-//! then cannot have shrunk by more than the margin, so no unlisted feature pair can touch.
-//! A rebuild carries every history over by merging the old and new sorted lists (no hashing).
+//! Level 1 lists body pairs whose bounding spheres (centred on the centres of mass, so that
+//! rotation does not move them) are closer than `pair_margin`; it is rebuilt only when two
+//! bodies may have approached by that much: free bodies are compared with a Galilean-invariant
+//! bound (twice the largest deviation of a displacement from the centre of all displacements),
+//! free bodies and supports with each body's own slack to the supports it is not paired with.
+//!
+//! Level 2 lists, inside each pair, the candidate feature pairs (vertex-face, edge-edge, ...)
+//! closer than the sum of radii plus `subcontact_margin`. A pair refreshes its own candidates when
+//! its bodies may have moved *relative to each other* by that margin since its last refresh:
+//! relative translation plus each body's accumulated rotation angle times its core radius. A
+//! flow moving as a block therefore refreshes little, and no refresh is global.
+//!
+//! Both bounds are rigorous: the distance between two features changes by at most the relative
+//! displacement of any two points of the two bodies, so no unlisted pair can touch. Histories
+//! carry over every refresh by merging sorted lists (no hashing). Pairs are sorted by `(i, j)`,
+//! evaluated in parallel over fixed chunks, and their forces reduced onto each body in pair
+//! order: results do not depend on the number of threads.
 
 use crate::energy::EnergyLedger;
 use crate::law::{ContactKinematics, ContactLaw, ContactState};
@@ -15,7 +25,7 @@ use crate::{Real, Rotation, Vector};
 use rayon::prelude::*;
 use talus_geometry::contact::{candidates, evaluate, point_core_distance};
 use talus_geometry::posed::{buffer_sizes, pose_into};
-use talus_geometry::{Candidate, PosedShape, SpheroPolyhedron};
+use talus_geometry::{Candidate, CandidateScratch, PosedShape, SpheroPolyhedron};
 
 /// Pairs per parallel work item: fixed, so that every sum is done in the same order whatever the
 /// number of threads.
@@ -47,6 +57,10 @@ impl ShapeEntry {
             sizes,
         }
     }
+    /// Radius (m) of the bounding sphere of the rounded shape about the local origin.
+    pub fn reach(&self) -> Real {
+        self.core_radius + self.shape.radius()
+    }
 }
 
 /// Dynamic state of one body in the solver's dense arrays.
@@ -66,11 +80,18 @@ pub(crate) struct BodyState {
     pub inv_mass: Real,
     pub inv_inertia: Vector,
     pub shape: u32,
+    /// Core radius of the shape (m), copied here for the list criteria.
+    pub core_radius: Real,
     pub material: u16,
     pub support: bool,
-    /// Pose at the last Verlet-list rebuild.
-    pub pos0: Vector,
-    pub rot0: Rotation,
+    /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
+    /// the rotation between any two instants.
+    pub turned: Real,
+    /// Position (m) and accumulated rotation (rad) at the last level-1 rebuild.
+    pub pos1: Vector,
+    pub turned1: Real,
+    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
+    pub support_slack: Real,
 }
 
 impl BodyState {
@@ -109,10 +130,17 @@ impl Features {
     }
 
     #[inline]
-    pub fn view<'a>(&'a self, b: usize, shape: &'a SpheroPolyhedron) -> PosedShape<'a> {
+    pub fn view<'a>(
+        &'a self,
+        b: usize,
+        body: &BodyState,
+        shape: &'a SpheroPolyhedron,
+    ) -> PosedShape<'a> {
         let (o, e) = (self.offsets[b], self.offsets[b + 1]);
         PosedShape {
             shape,
+            position: body.pos,
+            rotation: body.rot,
             vertices: &self.vertices[o[0]..e[0]],
             face_normals: &self.face_normals[o[1]..e[1]],
             edge_normals: &self.edge_normals[o[2]..e[2]],
@@ -121,7 +149,7 @@ impl Features {
 
     /// Recomputes the world features of all bodies, in parallel by fixed blocks of bodies.
     pub fn pose_all(&mut self, bodies: &[BodyState], shapes: &[ShapeEntry]) {
-        let bounds: Vec<[usize; 3]> = (0..=bodies.len())
+        let bounds: Vec<[usize; 3]> = (0..bodies.len())
             .step_by(BODY_CHUNK)
             .chain([bodies.len()])
             .map(|b| self.offsets[b])
@@ -154,7 +182,7 @@ impl Features {
     }
 }
 
-/// Splits `slice` at the increasing `bounds` (first 0, last `slice.len()`, repeats allowed).
+/// Splits `slice` at the increasing `bounds` (first 0, last `slice.len()`).
 pub(crate) fn split_by<T>(
     mut slice: &mut [T],
     bounds: impl Iterator<Item = usize>,
@@ -172,26 +200,6 @@ pub(crate) fn split_by<T>(
     out
 }
 
-/// One body pair of the Verlet list.
-#[derive(Clone, Debug)]
-pub(crate) struct Pair {
-    pub i: u32,
-    pub j: u32,
-    /// Slots of this pair: `start..end` in the slot table.
-    pub start: u32,
-    pub end: u32,
-    /// Material class (see [`EnergyLedger::class`]) and index of its law.
-    pub class: u16,
-    pub law: u16,
-    pub with_support: bool,
-    /// Active sub-contacts at the last evaluation.
-    pub active: u16,
-    /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
-    pub force: Vector,
-    pub torque_i: Vector,
-    pub torque_j: Vector,
-}
-
 /// One candidate sub-contact with its history.
 #[derive(Clone, Debug)]
 pub(crate) struct Slot {
@@ -202,11 +210,10 @@ pub(crate) struct Slot {
     pub state: ContactState,
     /// Contact point (m) at the last evaluation.
     pub point: Vector,
-    /// Overlap (m) at the last evaluation.
-    pub overlap: Real,
     /// Energy dissipated in the last step (J): normal, friction.
     pub dissipated: [Real; 2],
-    /// The ECS entity mirroring this sub-contact, while active.
+    /// The ECS entity mirroring this sub-contact, from the first synchronisation while active
+    /// until the first one after it ended.
     pub entity: Option<hecs::Entity>,
 }
 
@@ -218,9 +225,51 @@ impl Slot {
             ended: false,
             state: ContactState::default(),
             point: Vector::zeros(),
-            overlap: 0.0,
             dissipated: [0.0; 2],
             entity: None,
+        }
+    }
+}
+
+/// One body pair of the level-1 list with its level-2 candidates.
+#[derive(Clone, Debug)]
+pub(crate) struct Pair {
+    pub i: u32,
+    pub j: u32,
+    /// Material class (see [`EnergyLedger::class`]) and index of its law.
+    pub class: u16,
+    pub law: u16,
+    pub with_support: bool,
+    /// Active sub-contacts at the last evaluation.
+    pub active: u16,
+    /// The candidates must be refreshed before the next evaluation.
+    pub stale: bool,
+    /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
+    pub rel0: Vector,
+    pub turned0: [Real; 2],
+    pub slots: Vec<Slot>,
+    /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
+    pub force: Vector,
+    pub torque_i: Vector,
+    pub torque_j: Vector,
+}
+
+impl Pair {
+    fn new(i: u32, j: u32, class: u16, law: u16, with_support: bool) -> Self {
+        Pair {
+            i,
+            j,
+            class,
+            law,
+            with_support,
+            active: 0,
+            stale: true,
+            rel0: Vector::zeros(),
+            turned0: [0.0; 2],
+            slots: Vec::new(),
+            force: Vector::zeros(),
+            torque_i: Vector::zeros(),
+            torque_j: Vector::zeros(),
         }
     }
 }
@@ -234,17 +283,25 @@ pub(crate) struct LawEntry {
     pub share_stiffness: bool,
 }
 
-/// The Verlet list and its sub-contacts.
+/// The margins of the two list levels (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Margins {
+    pub pair: Real,
+    pub subcontact: Real,
+}
+
+/// The two-level Verlet list and its sub-contacts.
 #[derive(Debug, Default)]
 pub(crate) struct ContactTable {
     pub pairs: Vec<Pair>,
-    pub slots: Vec<Slot>,
     /// Body `b`'s pairs: `incidence[incidence_start[b]..incidence_start[b + 1]]`, each entry
     /// `pair << 1 | (1 if b is the pair's j)`, in increasing pair order.
     pub incidence_start: Vec<u32>,
     pub incidence: Vec<u32>,
     /// Per-chunk, per-class dissipation of the last step: `chunks x classes` entries.
     pub chunk_energy: Vec<[Real; 2]>,
+    /// Level-2 refreshes since the start.
+    pub refreshes: u64,
 }
 
 /// Everything the contact evaluation reads.
@@ -254,39 +311,46 @@ pub(crate) struct EvalContext<'a> {
     pub shapes: &'a [ShapeEntry],
     pub laws: &'a [LawEntry],
     pub dt: Real,
+    pub margin: Real,
+}
+
+/// Per-thread buffers of the evaluation.
+#[derive(Default)]
+struct Scratch {
+    cands: Vec<Candidate>,
+    slots: Vec<Slot>,
+    geometry: CandidateScratch,
+    refreshes: u64,
 }
 
 impl ContactTable {
-    /// Evaluates every candidate: forces on the pairs, histories updated, energies booked per
-    /// chunk and class. Parallel over fixed chunks of pairs.
+    /// Evaluates every pair (refreshing its candidates first if its bodies moved too much):
+    /// forces on the pairs, histories updated, energies booked per chunk and class. Parallel
+    /// over fixed chunks of pairs.
     pub fn evaluate(&mut self, ctx: &EvalContext, classes: usize) {
+        let classes = classes.max(1);
         let n_chunks = self.pairs.len().div_ceil(PAIR_CHUNK);
         self.chunk_energy.clear();
         self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
-        let (pairs, total) = (&self.pairs, self.slots.len());
-        let slot_bounds: Vec<usize> = (0..=n_chunks)
-            .map(|c| {
-                pairs
-                    .get(c * PAIR_CHUNK)
-                    .map_or(total, |p| p.start as usize)
-            })
-            .collect();
-        let slot_chunks = split_by(&mut self.slots, slot_bounds.into_iter());
-        let classes = classes.max(1);
-        self.pairs
+        let refreshes: u64 = self
+            .pairs
             .par_chunks_mut(PAIR_CHUNK)
-            .zip(slot_chunks.into_par_iter())
             .zip(self.chunk_energy.par_chunks_mut(classes))
-            .for_each(|((pairs, slots), energy)| {
-                let base = pairs[0].start as usize;
+            .map_init(Scratch::default, |scratch, (pairs, energy)| {
+                scratch.refreshes = 0;
                 for pair in pairs.iter_mut() {
-                    let s = &mut slots[pair.start as usize - base..pair.end as usize - base];
-                    let d = eval_pair(pair, s, ctx);
+                    if needs_refresh(pair, ctx) {
+                        refresh(pair, ctx, scratch);
+                    }
+                    let d = eval_pair(pair, ctx);
                     let e = &mut energy[pair.class as usize];
                     e[0] += d[0];
                     e[1] += d[1];
                 }
-            });
+                scratch.refreshes
+            })
+            .sum();
+        self.refreshes += refreshes;
     }
 
     /// Adds the last step's dissipation to the ledger, chunk by chunk in order.
@@ -319,10 +383,11 @@ impl ContactTable {
 
     /// Elastic energy (J) stored in all active sub-contacts.
     pub fn stored_energy(&self) -> Real {
-        self.slots
-            .par_chunks(4096)
+        self.pairs
+            .par_chunks(PAIR_CHUNK)
             .map(|c| {
                 c.iter()
+                    .flat_map(|p| &p.slots)
                     .map(|s| s.state.stored_normal + s.state.stored_tangential)
                     .sum::<Real>()
             })
@@ -331,94 +396,83 @@ impl ContactTable {
             .sum()
     }
 
-    /// Rebuilds the list for the current poses; histories carry over. Entities of sub-contacts
-    /// that leave the list are appended to `despawn`.
+    /// Whether level 1 must be rebuilt: some free body pair may have approached by the pair
+    /// margin, or some body may have reached a support it is not paired with.
+    pub fn level1_stale(bodies: &[BodyState], margin: Real) -> bool {
+        let support_moved = bodies
+            .iter()
+            .filter(|b| b.support)
+            .map(|b| (b.pos - b.pos1).norm() + (b.turned - b.turned1) * b.core_radius)
+            .fold(0.0, Real::max);
+        let (lo, hi, slack_hit) = bodies
+            .par_iter()
+            .filter(|b| !b.support)
+            .fold(
+                || {
+                    (
+                        Vector::repeat(Real::INFINITY),
+                        Vector::repeat(-Real::INFINITY),
+                        false,
+                    )
+                },
+                |(lo, hi, hit), b| {
+                    let d = b.pos - b.pos1;
+                    (
+                        lo.inf(&d),
+                        hi.sup(&d),
+                        hit || d.norm() + support_moved >= b.support_slack,
+                    )
+                },
+            )
+            .reduce(
+                || {
+                    (
+                        Vector::repeat(Real::INFINITY),
+                        Vector::repeat(-Real::INFINITY),
+                        false,
+                    )
+                },
+                |a, b| (a.0.inf(&b.0), a.1.sup(&b.1), a.2 || b.2),
+            );
+        if slack_hit {
+            return true;
+        }
+        if lo.x > hi.x {
+            return false; // no free body
+        }
+        // Any two displacements differ by at most the diagonal of their bounding box.
+        (hi - lo).norm() >= margin
+    }
+
+    /// Rebuilds level 1 for the current positions; pairs that remain keep their candidates and
+    /// histories. Entities of sub-contacts whose pair left the list go to `despawn`.
     pub fn rebuild(
         &mut self,
         bodies: &mut [BodyState],
         feats: &Features,
         shapes: &[ShapeEntry],
         class_law: &[Option<u16>],
-        ledger: &EnergyLedger,
-        margin: Real,
+        ledger: &mut EnergyLedger,
+        margins: Margins,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        let new_pairs = find_pairs(bodies, feats, shapes, class_law, ledger, margin);
-        // Match each new pair with the old one of the same bodies (both lists are sorted).
-        let old_pairs = std::mem::take(&mut self.pairs);
-        let old_slots = std::mem::take(&mut self.slots);
-        let mut matched = vec![None; new_pairs.len()];
-        let mut k = 0;
-        for (n, p) in new_pairs.iter().enumerate() {
-            while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < (p.i, p.j) {
-                collect_entities(
-                    &old_slots[old_pairs[k].start as usize..old_pairs[k].end as usize],
-                    despawn,
-                );
-                k += 1;
+        let mut fresh = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
+        let old = std::mem::take(&mut self.pairs);
+        let mut old = old.into_iter().peekable();
+        for p in fresh.iter_mut() {
+            while let Some(o) = old.next_if(|o| (o.i, o.j) < (p.i, p.j)) {
+                drop_pair(o, ledger, despawn);
             }
-            if k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == (p.i, p.j) {
-                matched[n] = Some(k);
-                k += 1;
+            if let Some(o) = old.next_if(|o| (o.i, o.j) == (p.i, p.j)) {
+                *p = o;
             }
         }
-        for op in &old_pairs[k..] {
-            collect_entities(&old_slots[op.start as usize..op.end as usize], despawn);
-        }
-        let ctx_bodies: &[BodyState] = bodies;
-        let per_pair: Vec<(Vec<Slot>, Vec<hecs::Entity>)> = new_pairs
-            .par_iter()
-            .zip(matched.par_iter())
-            .map(|(p, m)| {
-                let (i, j) = (p.i as usize, p.j as usize);
-                let (bi, bj) = (&ctx_bodies[i], &ctx_bodies[j]);
-                let (shi, shj) = (&shapes[bi.shape as usize], &shapes[bj.shape as usize]);
-                let mut cands = Vec::new();
-                candidates(
-                    &feats.view(i, &shi.shape),
-                    &bi.pos,
-                    shi.core_radius,
-                    &feats.view(j, &shj.shape),
-                    &bj.pos,
-                    shj.core_radius,
-                    margin,
-                    &mut cands,
-                );
-                let mut slots: Vec<Slot> = cands.into_iter().map(Slot::new).collect();
-                let mut gone = Vec::new();
-                if let Some(k) = *m {
-                    let old = &old_slots[old_pairs[k].start as usize..old_pairs[k].end as usize];
-                    let mut a = 0;
-                    for o in old {
-                        while a < slots.len() && slots[a].cand < o.cand {
-                            a += 1;
-                        }
-                        if a < slots.len() && slots[a].cand == o.cand {
-                            slots[a] = o.clone();
-                        } else if let Some(e) = o.entity {
-                            gone.push(e);
-                        }
-                    }
-                }
-                (slots, gone)
-            })
-            .collect();
-        let mut slots = Vec::with_capacity(per_pair.iter().map(|p| p.0.len()).sum());
-        let mut pairs = new_pairs;
-        for ((p, (s, gone)), m) in pairs.iter_mut().zip(per_pair).zip(&matched) {
-            p.start = slots.len() as u32;
-            slots.extend(s);
-            p.end = slots.len() as u32;
-            despawn.extend(gone);
-            if let Some(k) = *m {
-                let o = &old_pairs[k];
-                (p.active, p.force, p.torque_i, p.torque_j) =
-                    (o.active, o.force, o.torque_i, o.torque_j);
-            }
+        for o in old {
+            drop_pair(o, ledger, despawn);
         }
         // Incidence lists, for the deterministic reduction of forces onto bodies.
         let mut count = vec![0u32; bodies.len() + 1];
-        for p in &pairs {
+        for p in &fresh {
             count[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
         }
@@ -426,73 +480,64 @@ impl ContactTable {
             count[b + 1] += count[b];
         }
         let mut fill = count.clone();
-        let mut incidence = vec![0u32; 2 * pairs.len()];
-        for (k, p) in pairs.iter().enumerate() {
+        let mut incidence = vec![0u32; 2 * fresh.len()];
+        for (k, p) in fresh.iter().enumerate() {
             incidence[fill[p.i as usize] as usize] = (k as u32) << 1;
             fill[p.i as usize] += 1;
             incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
             fill[p.j as usize] += 1;
         }
-        self.pairs = pairs;
-        self.slots = slots;
+        self.pairs = fresh;
         self.incidence_start = count;
         self.incidence = incidence;
         for b in bodies.iter_mut() {
-            b.pos0 = b.pos;
-            b.rot0 = b.rot;
+            b.pos1 = b.pos;
+            b.turned1 = b.turned;
         }
     }
 
     /// Renumbers bodies after a structural change: `map[old] = Some(new)`, or `None` for a removed
-    /// body, whose sub-contacts are dropped: their stored energy is booked as dissipated (it is
-    /// lost with the body) and their entities are appended to `despawn`.
+    /// body, whose pairs are dropped (their stored energy is booked as dissipated: it is lost
+    /// with the body).
     pub fn renumber(
         &mut self,
         map: &[Option<u32>],
         ledger: &mut EnergyLedger,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        let mut pairs = Vec::with_capacity(self.pairs.len());
-        let mut slots = Vec::with_capacity(self.slots.len());
-        for p in &self.pairs {
-            let old = &self.slots[p.start as usize..p.end as usize];
+        let old = std::mem::take(&mut self.pairs);
+        for mut p in old {
             match (map[p.i as usize], map[p.j as usize]) {
                 (Some(i), Some(j)) => {
-                    let mut q = p.clone();
-                    q.i = i;
-                    q.j = j;
-                    q.start = slots.len() as u32;
-                    slots.extend_from_slice(old);
-                    q.end = slots.len() as u32;
-                    pairs.push(q);
+                    (p.i, p.j) = (i, j);
+                    self.pairs.push(p);
                 }
-                _ => {
-                    for s in old {
-                        ledger.add(
-                            p.class as usize,
-                            crate::energy::Mechanism::Normal,
-                            s.state.stored_normal,
-                        );
-                        ledger.add(
-                            p.class as usize,
-                            crate::energy::Mechanism::Friction,
-                            s.state.stored_tangential,
-                        );
-                    }
-                    collect_entities(old, despawn);
-                }
+                _ => drop_pair(p, ledger, despawn),
             }
         }
-        self.pairs = pairs;
-        self.slots = slots;
         self.incidence_start.clear();
         self.incidence.clear();
+    }
+
+    /// Marks every pair's candidates for refresh (after a checkpoint, so that a restarted run
+    /// and the uninterrupted one continue from identical lists).
+    pub fn invalidate(&mut self) {
+        for p in &mut self.pairs {
+            p.stale = true;
+        }
+    }
+
+    /// Number of candidate and of active sub-contacts.
+    pub fn counts(&self) -> (usize, usize) {
+        let c = self.pairs.iter().map(|p| p.slots.len()).sum();
+        let a = self.pairs.iter().map(|p| p.active as usize).sum();
+        (c, a)
     }
 
     /// Views of the sub-contacts active at, or ended in, the last step.
     pub fn views(&self) -> impl Iterator<Item = SubContactView> + '_ {
         self.pairs.iter().flat_map(move |p| {
-            self.slots[p.start as usize..p.end as usize]
+            p.slots
                 .iter()
                 .filter(|s| s.active || s.ended)
                 .map(move |s| SubContactView {
@@ -510,36 +555,92 @@ impl ContactTable {
     }
 }
 
-fn collect_entities(slots: &[Slot], despawn: &mut Vec<hecs::Entity>) {
-    despawn.extend(slots.iter().filter_map(|s| s.entity));
+/// Books what a dropped pair still stores as dissipated and collects its entities.
+fn drop_pair(p: Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
+    for s in &p.slots {
+        ledger.add(
+            p.class as usize,
+            crate::energy::Mechanism::Normal,
+            s.state.stored_normal,
+        );
+        ledger.add(
+            p.class as usize,
+            crate::energy::Mechanism::Friction,
+            s.state.stored_tangential,
+        );
+        despawn.extend(s.entity);
+    }
 }
 
-/// The largest per-body displacement bound since the last rebuild (m): translation plus rotation
-/// angle times the core radius.
-pub(crate) fn max_displacement(bodies: &[BodyState], shapes: &[ShapeEntry]) -> Real {
-    bodies
-        .par_iter()
-        .map(|b| {
-            let turn = (b.rot * b.rot0.inverse()).angle();
-            (b.pos - b.pos0).norm() + turn * shapes[b.shape as usize].core_radius
-        })
-        .reduce(|| 0.0, Real::max)
+/// Whether the bodies of `pair` may have moved, relative to each other, by more than the
+/// level-2 margin since its candidates were listed.
+#[inline]
+fn needs_refresh(pair: &Pair, ctx: &EvalContext) -> bool {
+    if pair.stale {
+        return true;
+    }
+    let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
+    let moved = (bi.pos - bj.pos - pair.rel0).norm()
+        + (bi.turned - pair.turned0[0]) * bi.core_radius
+        + (bj.turned - pair.turned0[1]) * bj.core_radius;
+    moved >= ctx.margin
 }
 
-/// Body pairs whose cores may come within `margin` of touching: a uniform grid for free bodies,
-/// and a direct test of each free body against each support. Sorted by `(i, j)`.
+/// Lists the pair's candidates anew; histories (and mirrored entities) carry over by merging.
+fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
+    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
+    let (shi, shj) = (
+        &ctx.shapes[bi.shape as usize].shape,
+        &ctx.shapes[bj.shape as usize].shape,
+    );
+    scratch.cands.clear();
+    candidates(
+        &ctx.feats.view(i, bi, shi),
+        &ctx.feats.view(j, bj, shj),
+        ctx.margin,
+        &mut scratch.cands,
+        &mut scratch.geometry,
+    );
+    // Merge: new candidates, plus old slots that are active or still mirrored (an active one is
+    // always among the new candidates; a mirrored one waits for the next synchronisation).
+    scratch.slots.clear();
+    let mut old = pair.slots.drain(..).peekable();
+    for &c in &scratch.cands {
+        while let Some(o) = old.next_if(|o| o.cand < c) {
+            if o.active || o.entity.is_some() {
+                scratch.slots.push(o);
+            }
+        }
+        match old.next_if(|o| o.cand == c) {
+            Some(o) => scratch.slots.push(o),
+            None => scratch.slots.push(Slot::new(c)),
+        }
+    }
+    for o in old {
+        if o.active || o.entity.is_some() {
+            scratch.slots.push(o);
+        }
+    }
+    std::mem::swap(&mut pair.slots, &mut scratch.slots);
+    pair.rel0 = bi.pos - bj.pos;
+    pair.turned0 = [bi.turned, bj.turned];
+    pair.stale = false;
+    scratch.refreshes += 1;
+}
+
+/// Body pairs whose bounding spheres are closer than `margin`: a uniform grid for free bodies,
+/// and a direct test of each free body against each support. Sorted by `(i, j)`. Also sets each
+/// free body's slack to the supports it is not paired with.
 fn find_pairs(
-    bodies: &[BodyState],
+    bodies: &mut [BodyState],
     feats: &Features,
     shapes: &[ShapeEntry],
     class_law: &[Option<u16>],
     ledger: &EnergyLedger,
     margin: Real,
 ) -> Vec<Pair> {
-    let reach = |b: &BodyState| {
-        let s = &shapes[b.shape as usize];
-        s.core_radius + s.shape.radius()
-    };
+    let reach = |b: &BodyState| shapes[b.shape as usize].reach();
     let free: Vec<usize> = (0..bodies.len()).filter(|&b| !bodies[b].support).collect();
     let supports: Vec<usize> = (0..bodies.len()).filter(|&b| bodies[b].support).collect();
     let max_reach = free.iter().map(|&b| reach(&bodies[b])).fold(0.0, Real::max);
@@ -550,28 +651,22 @@ fn find_pairs(
     };
     let mut keyed: Vec<((i64, i64, i64), usize)> =
         free.iter().map(|&b| (key(&bodies[b].pos), b)).collect();
-    keyed.sort_unstable();
+    keyed.par_sort_unstable();
     let make = |i: usize, j: usize| -> Option<Pair> {
         let (a, b) = (i.min(j), i.max(j));
         let class = ledger.class(bodies[a].material, bodies[b].material);
         let law = class_law[class]?;
-        Some(Pair {
-            i: a as u32,
-            j: b as u32,
-            start: 0,
-            end: 0,
-            class: class as u16,
+        Some(Pair::new(
+            a as u32,
+            b as u32,
+            class as u16,
             law,
-            with_support: bodies[a].support || bodies[b].support,
-            active: 0,
-            force: Vector::zeros(),
-            torque_i: Vector::zeros(),
-            torque_j: Vector::zeros(),
-        })
+            bodies[a].support || bodies[b].support,
+        ))
     };
-    let mut pairs: Vec<Pair> = free
+    let found: Vec<(Vec<Pair>, Real)> = free
         .par_iter()
-        .flat_map_iter(|&i| {
+        .map(|&i| {
             let bi = &bodies[i];
             let (cx, cy, cz) = key(&bi.pos);
             let mut out = Vec::new();
@@ -584,27 +679,34 @@ fn find_pairs(
                             if kk != k {
                                 break;
                             }
-                            if j <= i {
-                                continue;
-                            }
                             let bj = &bodies[j];
-                            if (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin {
+                            if j > i && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin {
                                 out.extend(make(i, j));
                             }
                         }
                     }
                 }
             }
+            let mut slack = Real::INFINITY;
             for &s in &supports {
                 let ss = &shapes[bodies[s].shape as usize].shape;
-                let d = point_core_distance(&bi.pos, &feats.view(s, ss));
-                if d < reach(bi) + ss.radius() + margin {
+                let gap = point_core_distance(&bi.pos, &feats.view(s, &bodies[s], ss))
+                    - reach(bi)
+                    - ss.radius();
+                if gap < margin {
                     out.extend(make(i, s));
+                } else {
+                    slack = slack.min(gap);
                 }
             }
-            out
+            (out, slack)
         })
         .collect();
+    let mut pairs = Vec::new();
+    for (&i, (p, slack)) in free.iter().zip(found) {
+        pairs.extend(p);
+        bodies[i].support_slack = slack;
+    }
     pairs.sort_unstable_by_key(|p| (p.i, p.j));
     pairs
 }
@@ -612,14 +714,22 @@ fn find_pairs(
 /// Evaluates the sub-contacts of one pair; returns the energy dissipated in this step (J):
 /// normal, friction.
 #[inline]
-fn eval_pair(pair: &mut Pair, slots: &mut [Slot], ctx: &EvalContext) -> [Real; 2] {
+fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
+    let mut dissipated = [0.0; 2];
+    if pair.slots.is_empty() {
+        pair.active = 0;
+        pair.force = Vector::zeros();
+        pair.torque_i = Vector::zeros();
+        pair.torque_j = Vector::zeros();
+        return dissipated;
+    }
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
     let (shi, shj) = (
         &ctx.shapes[bi.shape as usize].shape,
         &ctx.shapes[bj.shape as usize].shape,
     );
-    let (si, sj) = (ctx.feats.view(i, shi), ctx.feats.view(j, shj));
+    let (si, sj) = (ctx.feats.view(i, bi, shi), ctx.feats.view(j, bj, shj));
     let entry = &ctx.laws[pair.law as usize];
     let share = if entry.share_stiffness {
         1.0 / Real::from(pair.active.max(1))
@@ -637,8 +747,7 @@ fn eval_pair(pair: &mut Pair, slots: &mut [Slot], ctx: &EvalContext) -> [Real; 2
     };
     let (mut force, mut ti, mut tj) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
     let mut active = 0u16;
-    let mut dissipated = [0.0; 2];
-    for slot in slots.iter_mut() {
+    for slot in pair.slots.iter_mut() {
         slot.ended = false;
         match evaluate(&si, &sj, slot.cand) {
             Some(g) => {
@@ -654,7 +763,6 @@ fn eval_pair(pair: &mut Pair, slots: &mut [Slot], ctx: &EvalContext) -> [Real; 2
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.active = true;
                 slot.point = g.point;
-                slot.overlap = g.overlap;
                 slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
                 force += r.force;
                 ti += (g.point - bi.pos).cross(&r.force);
@@ -673,7 +781,6 @@ fn eval_pair(pair: &mut Pair, slots: &mut [Slot], ctx: &EvalContext) -> [Real; 2
                 slot.state = ContactState::default();
                 slot.active = false;
                 slot.ended = true;
-                slot.overlap = 0.0;
             }
             None => {
                 slot.dissipated = [0.0; 2];

@@ -356,129 +356,194 @@ pub fn point_core_distance(p: &Vector, s: &PosedShape) -> Real {
     d
 }
 
+/// Reusable buffers for [`candidates`], so that the Verlet list's refreshes do not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct CandidateScratch {
+    near_vi: Vec<u32>,
+    near_vj: Vec<u32>,
+    near_ei: Vec<u32>,
+    near_ej: Vec<u32>,
+}
+
+/// Whether a point (world) lies within `reach` (m) of the core bounding box of `s`.
+#[inline]
+fn near_box(p: &Vector, s: &PosedShape, reach: Real) -> bool {
+    let (c, h) = s.shape.core_box();
+    let local = s.rotation.inverse_transform_vector(&(p - s.position)) - c;
+    (0..3).all(|k| local[k].abs() <= h[k] + reach)
+}
+
+/// Whether segment `[a, b]` (world) passes within `reach` (m) of the core bounding box of `s`
+/// (slab clipping against the box expanded by `reach`: conservative).
+#[inline]
+fn segment_near_box(a: &Vector, b: &Vector, s: &PosedShape, reach: Real) -> bool {
+    let (c, h) = s.shape.core_box();
+    let la = s.rotation.inverse_transform_vector(&(a - s.position)) - c;
+    let d = s.rotation.inverse_transform_vector(&(b - a));
+    let (mut t0, mut t1) = (0.0, 1.0);
+    for k in 0..3 {
+        let (lo, hi) = (-h[k] - reach, h[k] + reach);
+        if d[k].abs() < 1e-300 {
+            if la[k] < lo || la[k] > hi {
+                return false;
+            }
+        } else {
+            let (mut u, mut v) = ((lo - la[k]) / d[k], (hi - la[k]) / d[k]);
+            if u > v {
+                std::mem::swap(&mut u, &mut v);
+            }
+            t0 = Real::max(t0, u);
+            t1 = Real::min(t1, v);
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// Appends to `out` every feature pair of bodies `i` and `j` whose core features are closer than
-/// the sum of the radii plus `margin` (m): the sub-contacts that may become active while neither
-/// body moves by more than `margin / 2`. `centre_i`, `centre_j` and `core_radius_*` bound each
-/// core (a sphere holding all its vertices) and prune far features. Sorted by [`Candidate`] order.
-#[allow(clippy::too_many_arguments)]
+/// the sum of the radii plus `margin` (m): the sub-contacts that may become active while the two
+/// bodies move, relative to each other, by less than `margin`. Features far from the other
+/// core's bounding box are pruned first. Appended in [`Candidate`] order.
 pub fn candidates(
     si: &PosedShape,
-    centre_i: &Vector,
-    core_radius_i: Real,
     sj: &PosedShape,
-    centre_j: &Vector,
-    core_radius_j: Real,
     margin: Real,
     out: &mut Vec<Candidate>,
+    scratch: &mut CandidateScratch,
 ) {
     let reach = si.shape.radius() + sj.shape.radius() + margin;
-    let start = out.len();
-    // Features of one body farther than this from the other's centre cannot be within reach.
-    let near_j = |p: &Vector| (p - centre_j).norm() <= core_radius_j + reach;
-    let near_i = |p: &Vector| (p - centre_i).norm() <= core_radius_i + reach;
-    let vi: Vec<bool> = si.vertices.iter().map(near_j).collect();
-    let vj: Vec<bool> = sj.vertices.iter().map(near_i).collect();
-    let ei: Vec<bool> = si
-        .shape
-        .edges()
-        .iter()
-        .map(|[a, b]| {
-            point_segment_distance(
-                centre_j,
-                &si.vertices[*a as usize],
-                &si.vertices[*b as usize],
-            ) <= core_radius_j + reach
-        })
-        .collect();
-    let ej: Vec<bool> = sj
-        .shape
-        .edges()
-        .iter()
-        .map(|[a, b]| {
-            point_segment_distance(
-                centre_i,
-                &sj.vertices[*a as usize],
-                &sj.vertices[*b as usize],
-            ) <= core_radius_i + reach
-        })
-        .collect();
-    let mut push = |kind, feature_i: usize, feature_j: usize| {
+    let CandidateScratch {
+        near_vi,
+        near_vj,
+        near_ei,
+        near_ej,
+    } = scratch;
+    let near_vertices = |s: &PosedShape, other: &PosedShape, out: &mut Vec<u32>| {
+        out.clear();
+        out.extend(
+            (0..s.vertices.len() as u32)
+                .filter(|&v| near_box(&s.vertices[v as usize], other, reach)),
+        );
+    };
+    let near_edges = |s: &PosedShape, other: &PosedShape, out: &mut Vec<u32>| {
+        out.clear();
+        out.extend((0..s.shape.edges().len() as u32).filter(|&e| {
+            let [a, b] = s.shape.edges()[e as usize];
+            segment_near_box(
+                &s.vertices[a as usize],
+                &s.vertices[b as usize],
+                other,
+                reach,
+            )
+        }));
+    };
+    near_vertices(si, sj, near_vi);
+    near_vertices(sj, si, near_vj);
+    near_edges(si, sj, near_ei);
+    near_edges(sj, si, near_ej);
+    let mut push = |kind, feature_i: u32, feature_j: u32| {
         out.push(Candidate {
             kind,
-            feature_i: feature_i as u32,
-            feature_j: feature_j as u32,
+            feature_i,
+            feature_j,
         })
     };
-    for (a, pa) in si.vertices.iter().enumerate().filter(|(a, _)| vi[*a]) {
-        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
-            if (pa - pb).norm() < reach {
+    let edge = |s: &PosedShape, e: u32| {
+        let [a, b] = s.shape.edges()[e as usize];
+        (s.vertices[a as usize], s.vertices[b as usize])
+    };
+    for &a in near_vi.iter() {
+        let pa = &si.vertices[a as usize];
+        for &b in near_vj.iter() {
+            if (pa - sj.vertices[b as usize]).norm() < reach {
                 push(SubContactKind::VertexVertex, a, b);
             }
         }
-        for (e, [b0, b1]) in sj.shape.edges().iter().enumerate().filter(|(e, _)| ej[*e]) {
-            let d =
-                point_segment_distance(pa, &sj.vertices[*b0 as usize], &sj.vertices[*b1 as usize]);
-            if d < reach {
+        for &e in near_ej.iter() {
+            let (p, q) = edge(sj, e);
+            if point_segment_distance(pa, &p, &q) < reach {
                 push(SubContactKind::VertexEdge, a, e);
             }
         }
     }
-    for (e, [a0, a1]) in si.shape.edges().iter().enumerate().filter(|(e, _)| ei[*e]) {
-        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
-            let d =
-                point_segment_distance(pb, &si.vertices[*a0 as usize], &si.vertices[*a1 as usize]);
-            if d < reach {
+    for &e in near_ei.iter() {
+        let (p, q) = edge(si, e);
+        for &b in near_vj.iter() {
+            if point_segment_distance(&sj.vertices[b as usize], &p, &q) < reach {
                 push(SubContactKind::EdgeVertex, e, b);
             }
         }
-        for (f, [b0, b1]) in sj.shape.edges().iter().enumerate().filter(|(f, _)| ej[*f]) {
-            let d = segment_segment_distance(
-                &si.vertices[*a0 as usize],
-                &si.vertices[*a1 as usize],
-                &sj.vertices[*b0 as usize],
-                &sj.vertices[*b1 as usize],
-            );
-            if d < reach {
+        for &f in near_ej.iter() {
+            let (r, t) = edge(sj, f);
+            if segment_segment_distance(&p, &q, &r, &t) < reach {
                 push(SubContactKind::EdgeEdge, e, f);
             }
         }
     }
-    for (a, pa) in si.vertices.iter().enumerate().filter(|(a, _)| vi[*a]) {
+    let plane_near = |p: &Vector, s: &PosedShape, f: usize| {
+        let a0 = s.vertices[s.shape.face(f)[0] as usize];
+        (p - a0).dot(&s.face_normals[f]).abs() < reach
+    };
+    for &a in near_vi.iter() {
+        let pa = &si.vertices[a as usize];
         for f in 0..sj.shape.face_count() {
-            if point_face_distance(pa, sj, f) < reach {
-                push(SubContactKind::VertexFace, a, f);
+            if plane_near(pa, sj, f) && point_face_distance(pa, sj, f) < reach {
+                push(SubContactKind::VertexFace, a, f as u32);
             }
         }
     }
     for f in 0..si.shape.face_count() {
-        for (b, pb) in sj.vertices.iter().enumerate().filter(|(b, _)| vj[*b]) {
-            if point_face_distance(pb, si, f) < reach {
-                push(SubContactKind::FaceVertex, f, b);
+        for &b in near_vj.iter() {
+            let pb = &sj.vertices[b as usize];
+            if plane_near(pb, si, f) && point_face_distance(pb, si, f) < reach {
+                push(SubContactKind::FaceVertex, f as u32, b);
             }
         }
     }
-    out[start..].sort_unstable();
 }
 
-/// Every active sub-contact between two posed shapes, found by testing all feature pairs: the
-/// reference that the Verlet lists of the solver must agree with.
+/// Every active sub-contact between two posed shapes, found by testing all feature pairs near
+/// the other core: the reference that the Verlet lists of the solver must agree with.
 pub fn all_contacts(si: &PosedShape, sj: &PosedShape) -> Vec<(Candidate, SubContactGeometry)> {
-    let ci = si.vertices.iter().sum::<Vector>() / si.vertices.len() as Real;
-    let cj = sj.vertices.iter().sum::<Vector>() / sj.vertices.len() as Real;
-    let ri = si
-        .vertices
-        .iter()
-        .map(|v| (v - ci).norm())
-        .fold(0.0, Real::max);
-    let rj = sj
-        .vertices
-        .iter()
-        .map(|v| (v - cj).norm())
-        .fold(0.0, Real::max);
     let mut cands = Vec::new();
-    candidates(si, &ci, ri, sj, &cj, rj, 0.0, &mut cands);
+    candidates(si, sj, 0.0, &mut cands, &mut CandidateScratch::default());
+    debug_assert!(cands.windows(2).all(|w| w[0] < w[1]));
     cands
         .into_iter()
+        .filter_map(|c| evaluate(si, sj, c).map(|g| (c, g)))
+        .collect()
+}
+
+/// Every active sub-contact between two posed shapes, from every feature pair with no pruning
+/// at all: slow, the reference for tests of [`candidates`] and of the solver's lists.
+pub fn all_contacts_brute_force(
+    si: &PosedShape,
+    sj: &PosedShape,
+) -> Vec<(Candidate, SubContactGeometry)> {
+    let (nvi, nvj) = (si.vertices.len() as u32, sj.vertices.len() as u32);
+    let (nei, nej) = (si.shape.edges().len() as u32, sj.shape.edges().len() as u32);
+    let (nfi, nfj) = (si.shape.face_count() as u32, sj.shape.face_count() as u32);
+    let mut all = Vec::new();
+    let mut add = |kind, ni: u32, nj: u32| {
+        for a in 0..ni {
+            for b in 0..nj {
+                all.push(Candidate {
+                    kind,
+                    feature_i: a,
+                    feature_j: b,
+                });
+            }
+        }
+    };
+    add(SubContactKind::VertexVertex, nvi, nvj);
+    add(SubContactKind::VertexEdge, nvi, nej);
+    add(SubContactKind::EdgeVertex, nei, nvj);
+    add(SubContactKind::EdgeEdge, nei, nej);
+    add(SubContactKind::VertexFace, nvi, nfj);
+    add(SubContactKind::FaceVertex, nfi, nvj);
+    all.into_iter()
         .filter_map(|c| evaluate(si, sj, c).map(|g| (c, g)))
         .collect()
 }

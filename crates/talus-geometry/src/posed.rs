@@ -9,6 +9,10 @@ use crate::shape::SpheroPolyhedron;
 pub struct PosedShape<'a> {
     /// The shape (topology, radius).
     pub shape: &'a SpheroPolyhedron,
+    /// World position of the shape's local origin (m).
+    pub position: Vector,
+    /// Rotation from the shape's local frame to the world frame.
+    pub rotation: Rotation,
     /// Core vertices, world frame (m).
     pub vertices: &'a [Vector],
     /// Outward unit face normals, world frame.
@@ -45,15 +49,8 @@ pub fn pose_into(
     for (w, n) in face_normals.iter_mut().zip(shape.face_normals()) {
         *w = m * n;
     }
-    for f in 0..shape.face_count() {
-        let face = shape.face(f);
-        let off = shape.face_offset(f);
-        let n = face_normals[f];
-        for k in 0..face.len() {
-            let a = vertices[face[k] as usize];
-            let b = vertices[face[(k + 1) % face.len()] as usize];
-            edge_normals[off + k] = n.cross(&(b - a)).normalize();
-        }
+    for (w, n) in edge_normals.iter_mut().zip(shape.edge_normals()) {
+        *w = m * n;
     }
 }
 
@@ -61,6 +58,8 @@ pub fn pose_into(
 /// time is handled. The solver uses [`pose_into`] on its flat buffers instead.
 #[derive(Clone, Debug)]
 pub struct PosedBuffers {
+    position: Vector,
+    rotation: Rotation,
     vertices: Vec<Vector>,
     face_normals: Vec<Vector>,
     edge_normals: Vec<Vector>,
@@ -71,6 +70,8 @@ impl PosedBuffers {
     pub fn new(shape: &SpheroPolyhedron, position: Vector, rotation: Rotation) -> Self {
         let (nv, nf, ne) = buffer_sizes(shape);
         let mut b = PosedBuffers {
+            position,
+            rotation,
             vertices: vec![Vector::zeros(); nv],
             face_normals: vec![Vector::zeros(); nf],
             edge_normals: vec![Vector::zeros(); ne],
@@ -90,6 +91,8 @@ impl PosedBuffers {
     pub fn view<'a>(&'a self, shape: &'a SpheroPolyhedron) -> PosedShape<'a> {
         PosedShape {
             shape,
+            position: self.position,
+            rotation: self.rotation,
             vertices: &self.vertices,
             face_normals: &self.face_normals,
             edge_normals: &self.edge_normals,

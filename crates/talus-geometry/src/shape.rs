@@ -32,6 +32,12 @@ pub struct SpheroPolyhedron {
     /// Faces touching vertex `v`: `vertex_faces[vertex_face_start[v]..vertex_face_start[v + 1]]`.
     vertex_face_start: Vec<u32>,
     vertex_faces: Vec<u32>,
+    /// In-plane inward unit normal of the face edge starting at each face corner (flattened
+    /// like the face table), local frame: a point lies over a face when it is on the inner side
+    /// of all of them.
+    edge_normals: Vec<Vector>,
+    /// Centre and half-extents (m) of the core's bounding box in the local frame.
+    core_box: (Vector, Vector),
 }
 
 /// Why a set of vertices, edges and faces is not a valid sphero-polyhedron.
@@ -204,6 +210,8 @@ impl SpheroPolyhedron {
         }
         let (neighbour_start, vertex_neighbours) = csr(&neighbours);
         let (vertex_face_start, vertex_faces) = csr(&incident_faces);
+        let edge_normals = edge_normals(&vertices, &face_start, &face_vertices, &face_normals);
+        let core_box = core_box(&vertices);
         Ok(SpheroPolyhedron {
             vertices,
             edges,
@@ -216,6 +224,8 @@ impl SpheroPolyhedron {
             vertex_neighbours,
             vertex_face_start,
             vertex_faces,
+            edge_normals,
+            core_box,
         })
     }
 
@@ -286,6 +296,13 @@ impl SpheroPolyhedron {
             }
             s.face_normals[f_] = n.normalize();
         }
+        s.edge_normals = edge_normals(
+            &s.vertices,
+            &s.face_start,
+            &s.face_vertices,
+            &s.face_normals,
+        );
+        s.core_box = core_box(&s.vertices);
         s
     }
 
@@ -340,10 +357,46 @@ impl SpheroPolyhedron {
     pub fn face_corner_count(&self) -> usize {
         self.face_vertices.len()
     }
+    /// In-plane inward normals of the face edges, local frame, one per face corner (flattened
+    /// like the face table).
+    pub fn edge_normals(&self) -> &[Vector] {
+        &self.edge_normals
+    }
+    /// Centre and half-extents (m) of the core's bounding box, local frame.
+    pub fn core_box(&self) -> (Vector, Vector) {
+        self.core_box
+    }
     /// Offset of face `f` in the flattened face table (see [`Self::face_corner_count`]).
     pub fn face_offset(&self, f: usize) -> usize {
         self.face_start[f] as usize
     }
+}
+
+fn edge_normals(
+    vertices: &[Vector],
+    start: &[u32],
+    corners: &[u32],
+    normals: &[Vector],
+) -> Vec<Vector> {
+    let mut out = Vec::with_capacity(corners.len());
+    for f in 0..normals.len() {
+        let face = &corners[start[f] as usize..start[f + 1] as usize];
+        for k in 0..face.len() {
+            let a = vertices[face[k] as usize];
+            let b = vertices[face[(k + 1) % face.len()] as usize];
+            out.push(normals[f].cross(&(b - a)).normalize());
+        }
+    }
+    out
+}
+
+fn core_box(vertices: &[Vector]) -> (Vector, Vector) {
+    let (mut lo, mut hi) = (vertices[0], vertices[0]);
+    for v in vertices {
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    ((lo + hi) * 0.5, (hi - lo) * 0.5)
 }
 
 fn csr(lists: &[Vec<u32>]) -> (Vec<u32>, Vec<u32>) {

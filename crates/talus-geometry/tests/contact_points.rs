@@ -128,7 +128,10 @@ fn brick_on_brick_face_to_face_gives_overlap_polygon_corners() {
         .collect();
     let hull_area = convex_area(&pts);
     let (cx, cz) = (0.006, 0.002);
-    let (c30, s30) = (std::f64::consts::FRAC_PI_6.cos(), std::f64::consts::FRAC_PI_6.sin());
+    let (c30, s30) = (
+        std::f64::consts::FRAC_PI_6.cos(),
+        std::f64::consts::FRAC_PI_6.sin(),
+    );
     let n = 600;
     let mut inside = 0usize;
     for a in 0..n {

@@ -126,12 +126,17 @@ impl Loaded {
                 ));
             }
         }
-        if !positive(s.verlet_margin) {
-            return Err(self.err(
-                "verlet_margin".into(),
-                &["verlet_margin"],
-                "must be a positive length (m)",
-            ));
+        for (field, v) in [
+            ("pair_margin", s.pair_margin),
+            ("subcontact_margin", s.subcontact_margin),
+        ] {
+            if !positive(v) {
+                return Err(self.err(
+                    field.into(),
+                    &[field],
+                    format!("must be a positive length (m), got {v}"),
+                ));
+            }
         }
 
         // Materials.
@@ -187,7 +192,8 @@ impl Loaded {
         let settings = SolverSettings {
             dt: s.dt,
             gravity: v3(s.gravity),
-            verlet_margin: s.verlet_margin,
+            pair_margin: s.pair_margin,
+            subcontact_margin: s.subcontact_margin,
         };
         let names: Vec<String> = s.materials.iter().map(|m| m.name.clone()).collect();
         let mut sim = Simulation::new(settings, names)

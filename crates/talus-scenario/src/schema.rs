@@ -25,9 +25,12 @@ pub struct Scenario {
     /// Gravitational acceleration (m/s^2).
     #[serde(default = "default_gravity")]
     pub gravity: Vec3,
-    /// Verlet-list margin (m).
-    #[serde(default = "default_margin")]
-    pub verlet_margin: f64,
+    /// Level-1 Verlet margin (m): body pairs closer than this (bounding spheres) are listed.
+    #[serde(default = "default_pair_margin")]
+    pub pair_margin: f64,
+    /// Level-2 Verlet margin (m): feature pairs closer than the radii plus this are candidates.
+    #[serde(default = "default_subcontact_margin")]
+    pub subcontact_margin: f64,
     /// Stop when the kinetic energy falls below `kinetic_energy` (J) after `after_s` (s).
     #[serde(default)]
     pub stop_at_rest: Option<RestCriterion>,
@@ -51,7 +54,10 @@ pub struct Scenario {
 fn default_gravity() -> Vec3 {
     [0.0, -9.81, 0.0]
 }
-fn default_margin() -> f64 {
+fn default_pair_margin() -> f64 {
+    5e-3
+}
+fn default_subcontact_margin() -> f64 {
     5e-4
 }
 

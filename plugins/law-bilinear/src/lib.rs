@@ -11,7 +11,8 @@
 //! normal turns (its magnitude kept).
 //!
 //! Energy: the work of the bodies on the contact over a step is the trapezoid of the forces times
-//! the displacement; the stored energy is what a full unloading would return, `(en2 kn h)^2 /
+//! the relative displacement of the step (from the mid-step velocity, as velocity-Verlet moves the
+//! bodies: a sub-contact born with some overlap has not been pushed through all of it); the stored energy is what a full unloading would return, `(en2 kn h)^2 /
 //! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
 
 use talus_core::law::{
@@ -100,7 +101,8 @@ impl ContactLaw for Bilinear {
         };
         let on_unloading_line = fn_new.min(self.en2 * kn * h);
         let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
-        let dissipated_normal = trapezoid_work(fn_prev, fn_new, dh) - (stored_n - st.stored_normal);
+        let dissipated_normal =
+            trapezoid_work(fn_prev, fn_new, kin.normal_approach()) - (stored_n - st.stored_normal);
 
         // Tangential: spring turned with the frame, incremented, capped by Coulomb.
         let ft_prev = rotate_into_plane(st.tangential_force, &n);
@@ -180,7 +182,7 @@ mod tests {
         let mut f_prev = 0.0;
         for k in 1..=n {
             let h = hm * k as Real / n as Real;
-            let r = law.respond(&kin(h, -1.0), &mut st);
+            let r = law.respond(&kin(h, -hm / n as Real / 1e-5), &mut st);
             work_in += 0.5 * (f_prev + r.force.y) * hm / n as Real;
             f_prev = r.force.y;
             dissipated += r.dissipated_normal;
@@ -189,7 +191,7 @@ mod tests {
         for k in (0..n).rev() {
             let h = hm * k as Real / n as Real;
             let r = if h > 0.0 {
-                law.respond(&kin(h, 1.0), &mut st).force.y
+                law.respond(&kin(h, hm / n as Real / 1e-5), &mut st).force.y
             } else {
                 0.0
             };
