@@ -621,6 +621,7 @@ impl Simulation {
             if b.support {
                 b.pos += b.vel * dt;
                 b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
+                b.rmat = matrix(&b.rot);
                 b.turned += b.angvel.norm() * dt;
                 return;
             }
@@ -628,13 +629,14 @@ impl Simulation {
             b.angmom += b.torque * (0.5 * dt);
             b.pos += b.vel * dt;
             // Orientation: turn by the angular velocity at mid-rotation, for second order.
-            let w0 = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+            let w0 = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
             let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
-            let wm = BodyState::apply_inv_inertia(&mid, &b.inv_inertia, &b.angmom);
+            let wm = BodyState::apply_inv_inertia(&matrix(&mid), &b.inv_inertia, &b.angmom);
             b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
             b.rot.renormalize();
+            b.rmat = matrix(&b.rot);
             b.turned += wm.norm() * dt;
-            b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+            b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
         });
         s.feats.pose_all(&s.bodies, &s.shapes);
         s.times.integration += t0.elapsed();
@@ -680,7 +682,7 @@ impl Simulation {
             .for_each(|b| {
                 b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
-                b.angvel = BodyState::apply_inv_inertia(&b.rot, &b.inv_inertia, &b.angmom);
+                b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
             });
         s.times.integration += t3.elapsed();
         s.steps += 1;
@@ -724,6 +726,12 @@ impl Simulation {
     }
 }
 
+/// The rotation matrix of a unit quaternion.
+#[inline]
+fn matrix(q: &Rotation) -> talus_geometry::math::Matrix3 {
+    q.to_rotation_matrix().into_inner()
+}
+
 fn make_pool(threads: usize) -> Result<rayon::ThreadPool, SimulationError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -762,6 +770,7 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
     BodyState {
         pos: pose.position,
         rot: pose.orientation,
+        rmat: matrix(&pose.orientation),
         vel: vel.linear,
         angvel: vel.angular,
         angmom,

@@ -24,7 +24,8 @@ use crate::observer::SubContactView;
 use crate::{Real, Rotation, Vector};
 use rayon::prelude::*;
 use talus_geometry::contact::{candidates, evaluate, point_core_distance};
-use talus_geometry::posed::{buffer_sizes, pose_into};
+use talus_geometry::math::Matrix3;
+use talus_geometry::posed::pose_into;
 use talus_geometry::{Candidate, CandidateScratch, PosedShape, SpheroPolyhedron};
 
 /// Pairs per parallel work item: fixed, so that every sum is done in the same order whatever the
@@ -39,8 +40,8 @@ pub(crate) struct ShapeEntry {
     pub shape: SpheroPolyhedron,
     /// Distance (m) from the local origin to the farthest core vertex.
     pub core_radius: Real,
-    /// Numbers of world-frame vectors per body: vertices, face normals, edge normals.
-    pub sizes: (usize, usize, usize),
+    /// Number of vertices (world-frame vectors per body).
+    pub vertex_count: usize,
 }
 
 impl ShapeEntry {
@@ -50,11 +51,11 @@ impl ShapeEntry {
             .iter()
             .map(|v| v.norm())
             .fold(0.0, Real::max);
-        let sizes = buffer_sizes(&shape);
+        let vertex_count = shape.vertices().len();
         ShapeEntry {
             shape,
             core_radius,
-            sizes,
+            vertex_count,
         }
     }
     /// Radius (m) of the bounding sphere of the rounded shape about the local origin.
@@ -68,6 +69,8 @@ impl ShapeEntry {
 pub(crate) struct BodyState {
     pub pos: Vector,
     pub rot: Rotation,
+    /// `rot` as a matrix (body to world), kept in step with it.
+    pub rmat: Matrix3,
     pub vel: Vector,
     /// Angular velocity (rad/s), world frame.
     pub angvel: Vector,
@@ -95,38 +98,33 @@ pub(crate) struct BodyState {
 }
 
 impl BodyState {
-    /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and orientation `q`.
+    /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and rotation matrix `r`.
     #[inline]
-    pub fn apply_inv_inertia(q: &Rotation, inv_inertia: &Vector, v: &Vector) -> Vector {
-        q * inv_inertia.component_mul(&(q.inverse() * v))
+    pub fn apply_inv_inertia(r: &Matrix3, inv_inertia: &Vector, v: &Vector) -> Vector {
+        r * inv_inertia.component_mul(&r.tr_mul(v))
     }
 }
 
-/// World-frame features of every body, in flat buffers; body `b` starts at `offsets[b]`.
+/// World-frame vertices of every body, in one flat buffer; body `b` starts at `offsets[b]`.
 #[derive(Debug, Default)]
 pub(crate) struct Features {
     pub vertices: Vec<Vector>,
-    pub face_normals: Vec<Vector>,
-    pub edge_normals: Vec<Vector>,
-    pub offsets: Vec<[usize; 3]>,
+    pub offsets: Vec<usize>,
 }
 
 impl Features {
     pub fn layout(bodies: &[BodyState], shapes: &[ShapeEntry]) -> Self {
-        let mut f = Features::default();
-        let mut off = [0usize; 3];
+        let mut offsets = Vec::with_capacity(bodies.len() + 1);
+        let mut off = 0;
         for b in bodies {
-            f.offsets.push(off);
-            let s = shapes[b.shape as usize].sizes;
-            off[0] += s.0;
-            off[1] += s.1;
-            off[2] += s.2;
+            offsets.push(off);
+            off += shapes[b.shape as usize].vertex_count;
         }
-        f.offsets.push(off);
-        f.vertices = vec![Vector::zeros(); off[0]];
-        f.face_normals = vec![Vector::zeros(); off[1]];
-        f.edge_normals = vec![Vector::zeros(); off[2]];
-        f
+        offsets.push(off);
+        Features {
+            vertices: vec![Vector::zeros(); off],
+            offsets,
+        }
     }
 
     #[inline]
@@ -136,46 +134,36 @@ impl Features {
         body: &BodyState,
         shape: &'a SpheroPolyhedron,
     ) -> PosedShape<'a> {
-        let (o, e) = (self.offsets[b], self.offsets[b + 1]);
         PosedShape {
             shape,
             position: body.pos,
-            rotation: body.rot,
-            vertices: &self.vertices[o[0]..e[0]],
-            face_normals: &self.face_normals[o[1]..e[1]],
-            edge_normals: &self.edge_normals[o[2]..e[2]],
+            rotation: body.rmat,
+            vertices: &self.vertices[self.offsets[b]..self.offsets[b + 1]],
         }
     }
 
-    /// Recomputes the world features of all bodies, in parallel by fixed blocks of bodies.
+    /// Recomputes the world vertices of all bodies, in parallel by fixed blocks of bodies.
     pub fn pose_all(&mut self, bodies: &[BodyState], shapes: &[ShapeEntry]) {
-        let bounds: Vec<[usize; 3]> = (0..bodies.len())
+        let bounds: Vec<usize> = (0..bodies.len())
             .step_by(BODY_CHUNK)
             .chain([bodies.len()])
             .map(|b| self.offsets[b])
             .collect();
-        let v = split_by(&mut self.vertices, bounds.iter().map(|o| o[0]));
-        let n = split_by(&mut self.face_normals, bounds.iter().map(|o| o[1]));
-        let e = split_by(&mut self.edge_normals, bounds.iter().map(|o| o[2]));
+        let blocks = split_by(&mut self.vertices, bounds.into_iter());
         let offsets = &self.offsets;
         bodies
             .par_chunks(BODY_CHUNK)
-            .zip(
-                v.into_par_iter()
-                    .zip(n.into_par_iter().zip(e.into_par_iter())),
-            )
+            .zip(blocks.into_par_iter())
             .enumerate()
-            .for_each(|(c, (chunk, (v, (n, e))))| {
+            .for_each(|(c, (chunk, v))| {
                 let base = offsets[c * BODY_CHUNK];
                 for (k, b) in chunk.iter().enumerate() {
                     let (o, end) = (offsets[c * BODY_CHUNK + k], offsets[c * BODY_CHUNK + k + 1]);
                     pose_into(
                         &shapes[b.shape as usize].shape,
                         &b.pos,
-                        &b.rot,
-                        &mut v[o[0] - base[0]..end[0] - base[0]],
-                        &mut n[o[1] - base[1]..end[1] - base[1]],
-                        &mut e[o[2] - base[2]..end[2] - base[2]],
+                        &b.rmat,
+                        &mut v[o - base..end - base],
                     );
                 }
             });

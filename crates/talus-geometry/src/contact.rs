@@ -81,13 +81,24 @@ pub struct SubContactGeometry {
 /// Without it, round-off decides between an edge point and a vertex point in aligned stackings.
 const END_TOLERANCE: Real = 1e-9;
 
+/// Whether `local` (a point in the frame of `s`) lies over face `f` of `s`: on the inner side of
+/// every edge of the face, seen along its normal.
 #[inline]
-fn inside_face(p: &Vector, s: &PosedShape, f: usize) -> bool {
-    let face = s.shape.face(f);
-    let off = s.shape.face_offset(f);
+fn inside_face(local: &Vector, s: &PosedShape, f: usize) -> bool {
+    let shape = s.shape;
+    let face = shape.face(f);
+    let off = shape.face_offset(f);
+    let (lv, en) = (shape.vertices(), shape.edge_normals());
     face.iter()
         .enumerate()
-        .all(|(k, &v)| (p - s.vertices[v as usize]).dot(&s.edge_normals[off + k]) >= 0.0)
+        .all(|(k, &v)| (local - lv[v as usize]).dot(&en[off + k]) >= 0.0)
+}
+
+/// Height (m) of `local` (a point in the frame of `s`) above the plane of face `f`.
+#[inline]
+fn face_height(local: &Vector, s: &PosedShape, f: usize) -> Real {
+    let shape = s.shape;
+    (local - shape.vertices()[shape.face(f)[0] as usize]).dot(&shape.face_normals()[f])
 }
 
 #[inline]
@@ -111,13 +122,13 @@ fn geometry(
 pub fn vertex_face(sv: &PosedShape, v: u32, sf: &PosedShape, f: u32) -> Option<SubContactGeometry> {
     let p = sv.vertices[v as usize];
     let f = f as usize;
-    let n = sf.face_normals[f];
-    let a0 = sf.vertices[sf.shape.face(f)[0] as usize];
-    let s = (p - a0).dot(&n);
+    let local = sf.to_local(&p);
+    let s = face_height(&local, sf, f);
     let (rv, rf) = (sv.shape.radius(), sf.shape.radius());
-    if !(s > 0.0 && s < rv + rf && inside_face(&p, sf, f)) {
+    if !(s > 0.0 && s < rv + rf && inside_face(&local, sf, f)) {
         return None;
     }
+    let n = sf.to_world_dir(&sf.shape.face_normals()[f]);
     Some(geometry(p, rv, p - n * s, rf, n, s))
 }
 
@@ -140,10 +151,11 @@ pub fn vertex_edge(sv: &PosedShape, v: u32, se: &PosedShape, e: u32) -> Option<S
     if !(dist2 < rsum * rsum && dist2 > 0.0) {
         return None;
     }
+    let local = se.to_local(&p);
     for f in se.shape.edge_faces(e as usize) {
         if f != NONE
-            && (p - a).dot(&se.face_normals[f as usize]) > 0.0
-            && inside_face(&p, se, f as usize)
+            && face_height(&local, se, f as usize) > 0.0
+            && inside_face(&local, se, f as usize)
         {
             return None; // the vertex lies over a face of this edge: a vertex-face point
         }
@@ -194,7 +206,7 @@ pub fn edge_edge(sa: &PosedShape, ea: u32, sb: &PosedShape, eb: u32) -> Option<S
             .edge_faces(eb as usize)
             .iter()
             .filter(|&&f| f != NONE)
-            .map(|&f| sb.face_normals[f as usize])
+            .map(|&f| sb.to_world_dir(&sb.shape.face_normals()[f as usize]))
             .sum();
         if n.dot(&out) < 0.0 {
             n = -n;
@@ -309,9 +321,9 @@ pub fn segment_segment_distance(p1: &Vector, q1: &Vector, p2: &Vector, q2: &Vect
 /// Distance (m) from point `p` to face `f` of `s` (the closed polygon).
 pub fn point_face_distance(p: &Vector, s: &PosedShape, f: usize) -> Real {
     let face = s.shape.face(f);
-    if inside_face(p, s, f) {
-        let a0 = s.vertices[face[0] as usize];
-        return (p - a0).dot(&s.face_normals[f]).abs();
+    let local = s.to_local(p);
+    if inside_face(&local, s, f) {
+        return face_height(&local, s, f).abs();
     }
     (0..face.len())
         .map(|k| {
@@ -327,10 +339,8 @@ pub fn point_face_distance(p: &Vector, s: &PosedShape, f: usize) -> Real {
 pub fn point_core_distance(p: &Vector, s: &PosedShape) -> Real {
     let shape = s.shape;
     if shape.is_solid() {
-        let inside = (0..shape.face_count()).all(|f| {
-            let a0 = s.vertices[shape.face(f)[0] as usize];
-            (p - a0).dot(&s.face_normals[f]) <= 0.0
-        });
+        let local = s.to_local(p);
+        let inside = (0..shape.face_count()).all(|f| face_height(&local, s, f) <= 0.0);
         if inside {
             return 0.0;
         }
@@ -369,7 +379,7 @@ pub struct CandidateScratch {
 #[inline]
 fn near_box(p: &Vector, s: &PosedShape, reach: Real) -> bool {
     let (c, h) = s.shape.core_box();
-    let local = s.rotation.inverse_transform_vector(&(p - s.position)) - c;
+    let local = s.to_local(p) - c;
     (0..3).all(|k| local[k].abs() <= h[k] + reach)
 }
 
@@ -378,8 +388,8 @@ fn near_box(p: &Vector, s: &PosedShape, reach: Real) -> bool {
 #[inline]
 fn segment_near_box(a: &Vector, b: &Vector, s: &PosedShape, reach: Real) -> bool {
     let (c, h) = s.shape.core_box();
-    let la = s.rotation.inverse_transform_vector(&(a - s.position)) - c;
-    let d = s.rotation.inverse_transform_vector(&(b - a));
+    let la = s.to_local(a) - c;
+    let d = s.rotation.tr_mul(&(b - a));
     let (mut t0, mut t1) = (0.0, 1.0);
     for k in 0..3 {
         let (lo, hi) = (-h[k] - reach, h[k] + reach);
@@ -482,10 +492,8 @@ pub fn candidates(
             }
         }
     }
-    let plane_near = |p: &Vector, s: &PosedShape, f: usize| {
-        let a0 = s.vertices[s.shape.face(f)[0] as usize];
-        (p - a0).dot(&s.face_normals[f]).abs() < reach
-    };
+    let plane_near =
+        |p: &Vector, s: &PosedShape, f: usize| face_height(&s.to_local(p), s, f).abs() < reach;
     for &a in near_vi.iter() {
         let pa = &si.vertices[a as usize];
         for f in 0..sj.shape.face_count() {

@@ -1,90 +1,72 @@
-//! A shape placed in the world: its features in world coordinates, computed once per body per step.
+//! A shape placed in the world: its vertices in world coordinates, computed once per body per
+//! step, with the pose to bring points into the shape's own frame for face tests.
 
-use crate::math::{Rotation, Vector};
+use crate::math::{Matrix3, Rotation, Vector};
 use crate::shape::SpheroPolyhedron;
 
-/// A shape with its features in world coordinates, borrowed from buffers the caller owns (the
-/// solver keeps one flat buffer for all bodies, filled once per step).
+/// A shape with its vertices in world coordinates, borrowed from a buffer the caller owns (the
+/// solver keeps one flat buffer for all bodies, filled once per step). Face normals and the
+/// in-plane normals of face edges stay in the shape's local frame: tests against a face bring
+/// the other point into that frame, which costs less than turning every normal every step.
 #[derive(Clone, Copy, Debug)]
 pub struct PosedShape<'a> {
-    /// The shape (topology, radius).
+    /// The shape (topology, radius, local normals).
     pub shape: &'a SpheroPolyhedron,
     /// World position of the shape's local origin (m).
     pub position: Vector,
-    /// Rotation from the shape's local frame to the world frame.
-    pub rotation: Rotation,
+    /// Rotation matrix from the shape's local frame to the world frame.
+    pub rotation: Matrix3,
     /// Core vertices, world frame (m).
     pub vertices: &'a [Vector],
-    /// Outward unit face normals, world frame.
-    pub face_normals: &'a [Vector],
-    /// For each corner `k` of each face (flattened like the shape's face table), the in-plane unit
-    /// normal of the face edge that starts at that corner, pointing into the face. A point lies
-    /// over the face when it is on the inner side of every such edge.
-    pub edge_normals: &'a [Vector],
 }
 
-/// Number of vectors [`pose_into`] writes for `shape`: (vertices, face normals, edge normals).
-pub fn buffer_sizes(shape: &SpheroPolyhedron) -> (usize, usize, usize) {
-    (
-        shape.vertices().len(),
-        shape.face_count(),
-        shape.face_corner_count(),
-    )
+impl PosedShape<'_> {
+    /// A world point in the shape's local frame (m).
+    #[inline]
+    pub fn to_local(&self, p: &Vector) -> Vector {
+        self.rotation.tr_mul(&(p - self.position))
+    }
+    /// A local direction in the world frame.
+    #[inline]
+    pub fn to_world_dir(&self, d: &Vector) -> Vector {
+        self.rotation * d
+    }
 }
 
-/// Writes the world-frame features of `shape` placed at `position` (m) with `rotation` into the
-/// three buffers, sized as [`buffer_sizes`] says.
+/// Writes the world-frame vertices of `shape` placed at `position` (m) with rotation matrix
+/// `rotation` into `vertices` (one per shape vertex).
+#[inline]
 pub fn pose_into(
     shape: &SpheroPolyhedron,
     position: &Vector,
-    rotation: &Rotation,
+    rotation: &Matrix3,
     vertices: &mut [Vector],
-    face_normals: &mut [Vector],
-    edge_normals: &mut [Vector],
 ) {
-    let m = rotation.to_rotation_matrix();
     for (w, v) in vertices.iter_mut().zip(shape.vertices()) {
-        *w = position + m * v;
-    }
-    for (w, n) in face_normals.iter_mut().zip(shape.face_normals()) {
-        *w = m * n;
-    }
-    for (w, n) in edge_normals.iter_mut().zip(shape.edge_normals()) {
-        *w = m * n;
+        *w = position + rotation * v;
     }
 }
 
-/// Owned world-frame features for one shape: convenient in tests and tools, where one body at a
-/// time is handled. The solver uses [`pose_into`] on its flat buffers instead.
+/// Owned world-frame vertices for one shape: convenient in tests and tools, where one body at a
+/// time is handled. The solver uses [`pose_into`] on its flat buffer instead.
 #[derive(Clone, Debug)]
 pub struct PosedBuffers {
     position: Vector,
-    rotation: Rotation,
+    rotation: Matrix3,
     vertices: Vec<Vector>,
-    face_normals: Vec<Vector>,
-    edge_normals: Vec<Vector>,
 }
 
 impl PosedBuffers {
     /// Places `shape` at `position` (m) with `rotation`.
     pub fn new(shape: &SpheroPolyhedron, position: Vector, rotation: Rotation) -> Self {
-        let (nv, nf, ne) = buffer_sizes(shape);
-        let mut b = PosedBuffers {
+        let rotation = rotation.to_rotation_matrix().into_inner();
+        let mut vertices = vec![Vector::zeros(); shape.vertices().len()];
+        pose_into(shape, &position, &rotation, &mut vertices);
+        PosedBuffers {
             position,
             rotation,
-            vertices: vec![Vector::zeros(); nv],
-            face_normals: vec![Vector::zeros(); nf],
-            edge_normals: vec![Vector::zeros(); ne],
-        };
-        pose_into(
-            shape,
-            &position,
-            &rotation,
-            &mut b.vertices,
-            &mut b.face_normals,
-            &mut b.edge_normals,
-        );
-        b
+            vertices,
+        }
     }
 
     /// The posed view of `shape` (which must be the shape these buffers were made for).
@@ -94,8 +76,6 @@ impl PosedBuffers {
             position: self.position,
             rotation: self.rotation,
             vertices: &self.vertices,
-            face_normals: &self.face_normals,
-            edge_normals: &self.edge_normals,
         }
     }
 }
