@@ -14,6 +14,7 @@ pub mod observer;
 pub mod output;
 pub mod params;
 pub mod simulation;
+pub mod snapshot;
 mod verlet;
 
 pub use components::*;

@@ -112,8 +112,14 @@ pub(crate) struct Solver {
     pub structure_dirty: bool,
     pub list_valid: bool,
     pub despawn: Vec<Entity>,
+    /// Bodies spawned since the last layout, in spawn order.
+    pub spawned: Vec<Entity>,
     pub rebuilds: u64,
     pub times: PhaseTimes,
+    /// Time (s) and step count from which `time` is counted: `time = time_origin + (steps -
+    /// step_origin) dt` (a restart may change dt).
+    pub time_origin: Real,
+    pub step_origin: u64,
     /// Earliest removal time of a support still in the world (s).
     pub next_removal: Option<Real>,
     /// The thread pool every parallel loop of the solver runs in.
@@ -179,6 +185,9 @@ impl Simulation {
                 structure_dirty: true,
                 list_valid: false,
                 despawn: Vec::new(),
+                spawned: Vec::new(),
+                time_origin: 0.0,
+                step_origin: 0,
                 rebuilds: 0,
                 times: PhaseTimes::default(),
                 next_removal: None,
@@ -214,14 +223,16 @@ impl Simulation {
         inertia: Inertia,
     ) -> Entity {
         self.solver.structure_dirty = true;
-        self.world.spawn((
+        let e = self.world.spawn((
             pose,
             velocity,
             inertia,
             shape,
             Material(material),
             ContactForce::default(),
-        ))
+        ));
+        self.solver.spawned.push(e);
+        e
     }
 
     /// Spawns a support moving at the constant `velocity` (zero for a fixed board), removed at
@@ -236,7 +247,7 @@ impl Simulation {
         removed_at: Option<Real>,
     ) -> Entity {
         self.solver.structure_dirty = true;
-        self.world.spawn((
+        let e = self.world.spawn((
             pose,
             velocity,
             Support { removed_at },
@@ -244,7 +255,9 @@ impl Simulation {
             shape,
             Material(material),
             ContactForce::default(),
-        ))
+        ));
+        self.solver.spawned.push(e);
+        e
     }
 
     /// Removes a body or support now; its sub-contacts end and their stored energy is booked as
@@ -490,11 +503,25 @@ impl Simulation {
         true
     }
 
+    pub(crate) fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    pub(crate) fn solver_mut(&mut self) -> &mut Solver {
+        &mut self.solver
+    }
+
+    /// Lays the solver's arrays out anew after bodies were added or removed.
+    pub(crate) fn relayout(&mut self) {
+        self.gather();
+    }
+
     /// Reads the world into the dense arrays (re-laying them out after a structural change).
     fn gather(&mut self) {
         let s = &mut self.solver;
         if s.structure_dirty {
-            // Keep the order of surviving bodies; append new ones in entity order.
+            // Keep the order of surviving bodies; append new ones in spawn order (then any spawned
+            // through the world directly, in entity order): a checkpoint restores its order.
             let mut alive: Vec<Entity> = self
                 .world
                 .query::<(Entity, &Pose, &ShapeRef, &Material)>()
@@ -513,10 +540,10 @@ impl Simulation {
                     order.push(*e);
                 }
             }
-            let mut known: Vec<u64> = order.iter().map(|e| e.to_bits().get()).collect();
-            known.sort_unstable();
-            for e in alive {
-                if known.binary_search(&e.to_bits().get()).is_err() {
+            let mut known: std::collections::BTreeSet<u64> = order.iter().map(|e| e.to_bits().get()).collect();
+            let is_alive = |e: &Entity| alive.binary_search_by_key(&e.to_bits(), |a| a.to_bits()).is_ok();
+            for e in s.spawned.drain(..).chain(alive.iter().copied()) {
+                if is_alive(&e) && known.insert(e.to_bits().get()) {
                     order.push(e);
                 }
             }
@@ -686,7 +713,7 @@ impl Simulation {
             });
         s.times.integration += t3.elapsed();
         s.steps += 1;
-        s.time = s.steps as Real * dt;
+        s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
     }
 
     /// The energy budget now (J), from the world as last synchronised.

@@ -507,6 +507,33 @@ impl ContactTable {
         self.incidence.clear();
     }
 
+    /// Replaces the table by restored active sub-contacts `(i, j, candidate, point, state)`.
+    pub fn inject(
+        &mut self,
+        mut records: Vec<(u32, u32, Candidate, Vector, ContactState)>,
+        bodies: &[BodyState],
+        ledger: &EnergyLedger,
+        class_law: &[Option<u16>],
+    ) {
+        records.sort_by_key(|r| (r.0, r.1, r.2));
+        self.pairs.clear();
+        for (i, j, cand, point, state) in records {
+            if self.pairs.last().is_none_or(|p| (p.i, p.j) != (i, j)) {
+                let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
+                let class = ledger.class(a.material, b.material);
+                let Some(law) = class_law[class] else { continue };
+                self.pairs.push(Pair::new(i, j, class as u16, law, a.support || b.support));
+            }
+            let p = self.pairs.last_mut().expect("pushed above");
+            let mut slot = Slot::new(cand);
+            (slot.active, slot.point, slot.state) = (true, point, state);
+            p.slots.push(slot);
+            p.active += 1;
+        }
+        self.incidence_start.clear();
+        self.incidence.clear();
+    }
+
     /// Marks every pair's candidates for refresh (after a checkpoint, so that a restarted run
     /// and the uninterrupted one continue from identical lists).
     pub fn invalidate(&mut self) {

@@ -5,6 +5,7 @@
 //! a syntax error from the RON parser's position, a semantic one (an unknown name, a value out of
 //! its domain) from the place of the offending entry in the text.
 
+pub mod checkpoint;
 pub mod rng;
 pub mod schema;
 

@@ -1,0 +1,282 @@
+//! The full state of a simulation, for checkpoints and restarts, and for handing a packing to
+//! another DEM code.
+//!
+//! A [`Snapshot`] holds every body and support in the solver's order (shape, material, position,
+//! orientation quaternion, velocity, angular velocity, mass and principal inertia, last contact
+//! force and torque), the shapes themselves, every active sub-contact with its history, the
+//! dissipation ledger, the time and the step count. Laws, observers and solver settings are not
+//! in it: they come from the scenario, so that variants of a model restart from one packing.
+//! A run continued from a snapshot is bit-identical to the uninterrupted run, because taking the
+//! snapshot also makes the running simulation list its contacts anew, as the restarted one does.
+
+use crate::components::*;
+use crate::energy::EnergyLedger;
+use crate::law::ContactState;
+use crate::simulation::Simulation;
+use crate::{Real, Rotation, Vector};
+use serde::{Deserialize, Serialize};
+use talus_geometry::{Candidate, SpheroPolyhedron, SubContactKind};
+
+/// The format name written in every snapshot.
+pub const FORMAT: &str = "talus-checkpoint";
+/// The format version written in every snapshot.
+pub const VERSION: u32 = 1;
+
+/// A shape: core vertices (m, principal frame for free bodies), convex faces (vertex indices,
+/// counter-clockwise seen from outside), extra edges bounding no face, sweeping radius (m).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShapeRecord {
+    /// Core vertices (m).
+    pub vertices: Vec<[Real; 3]>,
+    /// Faces as vertex indices.
+    pub faces: Vec<Vec<u32>>,
+    /// Edges that bound no face.
+    #[serde(default)]
+    pub free_edges: Vec<[u32; 2]>,
+    /// Sweeping radius (m).
+    pub radius: Real,
+}
+
+/// One body or support.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyRecord {
+    /// Support name, `None` for a free body.
+    pub support: Option<String>,
+    /// Removal time of a support (s).
+    #[serde(default)]
+    pub removed_at: Option<Real>,
+    /// Index in `shapes`.
+    pub shape: u32,
+    /// Index in `materials`.
+    pub material: u16,
+    /// Centre of mass (m); for a support, its shape's origin.
+    pub position: [Real; 3],
+    /// Orientation quaternion `[w, i, j, k]` from the shape's frame to the world.
+    pub orientation: [Real; 4],
+    /// Velocity (m/s).
+    pub velocity: [Real; 3],
+    /// Angular velocity, world frame (rad/s).
+    pub angular_velocity: [Real; 3],
+    /// Mass (kg) of a free body.
+    #[serde(default)]
+    pub mass: Option<Real>,
+    /// Principal moments of inertia (kg m^2) along the shape's axes, for a free body.
+    #[serde(default)]
+    pub inertia: Option<[Real; 3]>,
+    /// Net contact force (N) and torque (N m) at the last step.
+    pub force: [Real; 3],
+    /// See `force`.
+    pub torque: [Real; 3],
+}
+
+/// One active sub-contact and its history.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactRecord {
+    /// Index of body `i` in `bodies` (`i < j`).
+    pub i: u32,
+    /// Index of body `j`.
+    pub j: u32,
+    /// Which features touch.
+    pub kind: SubContactKind,
+    /// Feature of `i`.
+    pub feature_i: u32,
+    /// Feature of `j`.
+    pub feature_j: u32,
+    /// Contact point (m).
+    pub point: [Real; 3],
+    /// History (overlap, normal, forces, law slots, stored energies).
+    pub state: ContactState,
+}
+
+/// The full state of a simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Always [`VERSION`].
+    pub version: u32,
+    /// Simulated time (s).
+    pub time: Real,
+    /// Steps done.
+    pub steps: u64,
+    /// Time step (s) of the run that wrote it.
+    pub dt: Real,
+    /// Material names; bodies refer to them by index.
+    pub materials: Vec<String>,
+    /// Shapes; bodies refer to them by index.
+    pub shapes: Vec<ShapeRecord>,
+    /// Bodies and supports, in the solver's order.
+    pub bodies: Vec<BodyRecord>,
+    /// Active sub-contacts.
+    pub contacts: Vec<ContactRecord>,
+    /// Cumulative dissipation.
+    pub ledger: EnergyLedger,
+}
+
+fn a3(v: &Vector) -> [Real; 3] {
+    [v.x, v.y, v.z]
+}
+fn v3(a: &[Real; 3]) -> Vector {
+    Vector::new(a[0], a[1], a[2])
+}
+
+impl ShapeRecord {
+    /// The record of a shape.
+    pub fn of(s: &SpheroPolyhedron) -> Self {
+        ShapeRecord {
+            vertices: s.vertices().iter().map(a3).collect(),
+            faces: (0..s.face_count()).map(|f| s.face(f).to_vec()).collect(),
+            free_edges: (0..s.edges().len())
+                .filter(|&e| s.edge_faces(e)[0] == talus_geometry::shape::NONE)
+                .map(|e| s.edges()[e])
+                .collect(),
+            radius: s.radius(),
+        }
+    }
+
+    /// The shape of a record.
+    pub fn shape(&self) -> Result<SpheroPolyhedron, String> {
+        SpheroPolyhedron::new(self.vertices.iter().map(v3).collect(), &self.faces, &self.free_edges, self.radius)
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl Simulation {
+    /// The full state now. The contact lists are marked for a fresh listing at the next step, as
+    /// a restart from this snapshot does, so that both continue identically.
+    pub fn snapshot(&mut self) -> Snapshot {
+        let shapes = (0..self.shape_count()).map(|k| ShapeRecord::of(self.shape(ShapeRef(k as u32)))).collect();
+        let s = self.solver_mut();
+        s.list_valid = false;
+        s.table.invalidate();
+        let s = self.solver();
+        let world = self.world();
+        let bodies = s
+            .order
+            .iter()
+            .zip(&s.bodies)
+            .map(|(&e, b)| {
+                let support = world.get::<&Support>(e).ok().map(|sp| sp.removed_at);
+                let name = world.get::<&Name>(e).ok().map(|n| n.0.clone());
+                let q = b.rot.quaternion();
+                BodyRecord {
+                    support: support.map(|_| name.unwrap_or_default()),
+                    removed_at: support.flatten(),
+                    shape: b.shape,
+                    material: b.material,
+                    position: a3(&b.pos),
+                    orientation: [q.w, q.i, q.j, q.k],
+                    velocity: a3(&b.vel),
+                    angular_velocity: a3(&b.angvel),
+                    mass: (!b.support).then_some(b.mass),
+                    inertia: (!b.support).then(|| a3(&b.inv_inertia.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 }))),
+                    force: a3(&b.force),
+                    torque: a3(&b.torque),
+                }
+            })
+            .collect();
+        let contacts = s
+            .table
+            .pairs
+            .iter()
+            .flat_map(|p| {
+                p.slots.iter().filter(|x| x.active).map(move |x| ContactRecord {
+                    i: p.i,
+                    j: p.j,
+                    kind: x.cand.kind,
+                    feature_i: x.cand.feature_i,
+                    feature_j: x.cand.feature_j,
+                    point: a3(&x.point),
+                    state: x.state,
+                })
+            })
+            .collect();
+        Snapshot {
+            format: FORMAT.into(),
+            version: VERSION,
+            time: s.time,
+            steps: s.steps,
+            dt: s.settings.dt,
+            materials: s.materials.clone(),
+            shapes,
+            bodies,
+            contacts,
+            ledger: s.ledger.clone(),
+        }
+    }
+
+    /// Replaces every body, support and sub-contact by those of `snap`, with its time, step count
+    /// and ledger. The materials must be the scenario's, in the same order; laws, observers and
+    /// settings stay the scenario's.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
+        if snap.format != FORMAT || snap.version != VERSION {
+            return Err(format!("not a {FORMAT} version {VERSION} file (found {} {})", snap.format, snap.version));
+        }
+        if snap.materials != self.materials() {
+            return Err(format!(
+                "the checkpoint's materials {:?} differ from the scenario's {:?}",
+                snap.materials,
+                self.materials()
+            ));
+        }
+        let nb = snap.bodies.len() as u32;
+        for b in &snap.bodies {
+            if b.shape as usize >= snap.shapes.len() || b.material as usize >= snap.materials.len() {
+                return Err("a body refers to a missing shape or material".into());
+            }
+        }
+        for c in &snap.contacts {
+            if c.i >= c.j || c.j >= nb {
+                return Err(format!("contact ({}, {}) does not name two bodies in order", c.i, c.j));
+            }
+        }
+        // Clear the world: bodies, supports, sub-contact mirrors.
+        let all: Vec<hecs::Entity> = self.world().iter().map(|e| e.entity()).collect();
+        for e in all {
+            self.remove(e);
+        }
+        self.relayout();
+        let base = self.shape_count() as u32;
+        for r in &snap.shapes {
+            let shape = r.shape()?;
+            self.add_shape(shape);
+        }
+        for b in &snap.bodies {
+            let pose = Pose {
+                position: v3(&b.position),
+                orientation: Rotation::from_quaternion(nalgebra::Quaternion::new(
+                    b.orientation[0],
+                    b.orientation[1],
+                    b.orientation[2],
+                    b.orientation[3],
+                )),
+            };
+            let velocity = Velocity { linear: v3(&b.velocity), angular: v3(&b.angular_velocity) };
+            let shape = ShapeRef(base + b.shape);
+            let e = match (&b.support, b.mass, b.inertia) {
+                (Some(name), _, _) => self.spawn_support(name, shape, b.material, pose, velocity, b.removed_at),
+                (None, Some(mass), Some(i)) => {
+                    self.spawn_body(shape, b.material, pose, velocity, Inertia { mass, principal: v3(&i) })
+                }
+                _ => return Err("a free body needs a mass and an inertia".into()),
+            };
+            let _ = self.world_mut().insert_one(e, ContactForce { force: v3(&b.force), torque: v3(&b.torque) });
+        }
+        self.relayout();
+        let records: Vec<(u32, u32, Candidate, Vector, ContactState)> = snap
+            .contacts
+            .iter()
+            .map(|c| {
+                let cand = Candidate { kind: c.kind, feature_i: c.feature_i, feature_j: c.feature_j };
+                (c.i, c.j, cand, v3(&c.point), c.state)
+            })
+            .collect();
+        let s = self.solver_mut();
+        s.time = snap.time;
+        s.steps = snap.steps;
+        (s.time_origin, s.step_origin) = (snap.time, snap.steps);
+        s.ledger = snap.ledger.clone();
+        s.table.inject(records, &s.bodies, &s.ledger, &s.class_law);
+        Ok(())
+    }
+}
