@@ -11,14 +11,18 @@
 //! normal turns (its magnitude kept).
 //!
 //! Energy: the work of the bodies on the contact over a step is the trapezoid of the forces times
-//! the displacement; the stored energy is what a full unloading would return, `(en2 kn h)^2 /
+//! the relative displacement, along the normal the approach `-n.v dt`
+//! ([`talus_core::law::normal_approach`]: what the kicks of velocity-Verlet work along, also in
+//! the step where a sub-contact is born with less, or more, overlap than the approach); the
+//! stored energy is what a full unloading would return, `(en2 kn h)^2 /
 //! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
 
 use talus_core::law::{
-    trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse, ContactState,
+    normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin,
+    ContactResponse, ContactState,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
-use talus_core::{Real, Vector};
+use talus_core::Real;
 
 /// Parameters of the bilinear law, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,20 +63,9 @@ impl Bilinear {
     }
 }
 
-/// Turns a stored tangential force into the tangent plane of the new normal, keeping its size.
-pub fn rotate_into_plane(ft: Vector, normal: &Vector) -> Vector {
-    let mag = ft.norm();
-    if mag == 0.0 {
-        return ft;
-    }
-    let projected = ft - normal * normal.dot(&ft);
-    let pn = projected.norm();
-    if pn > 0.0 {
-        projected * (mag / pn)
-    } else {
-        Vector::zeros()
-    }
-}
+/// Turns a stored tangential force into the tangent plane of the new normal, keeping its size
+/// (N); the shared helper of the core, kept here under its old name.
+pub use talus_core::law::tangential::rotate_into_plane;
 
 impl ContactLaw for Bilinear {
     fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
@@ -100,19 +93,12 @@ impl ContactLaw for Bilinear {
         };
         let on_unloading_line = fn_new.min(self.en2 * kn * h);
         let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
-        let dissipated_normal = trapezoid_work(fn_prev, fn_new, dh) - (stored_n - st.stored_normal);
+        let dissipated_normal =
+            trapezoid_work(fn_prev, fn_new, normal_approach(kin)) - (stored_n - st.stored_normal);
 
         // Tangential: spring turned with the frame, incremented, capped by Coulomb.
-        let ft_prev = rotate_into_plane(st.tangential_force, &n);
-        let v = kin.relative_velocity;
-        let ds = (v - n * n.dot(&v)) * kin.dt;
-        let trial = ft_prev - ds * kt;
-        let cap = self.mu * fn_new;
-        let t = trial.norm();
-        let ft_new = if t > cap { trial * (cap / t) } else { trial };
-        let stored_t = ft_new.norm_squared() / (2.0 * kt);
-        let work_t = -0.5 * (ft_prev + ft_new).dot(&ds);
-        let dissipated_friction = work_t - (stored_t - st.stored_tangential);
+        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
+        let (ft_new, stored_t, dissipated_friction) = (t.force, t.stored, t.dissipated);
 
         *st = ContactState {
             overlap: h,
@@ -133,6 +119,16 @@ impl ContactLaw for Bilinear {
     fn max_stiffness(&self) -> Real {
         self.kn
     }
+
+    /// `sqrt(en2)`, whatever the mass and speed: the law is rate-independent and returns `en2`
+    /// of the work stored on loading.
+    fn predicted_restitution(&self, _effective_mass: Real, _impact_speed: Real) -> Option<Real> {
+        Some(self.en2.sqrt())
+    }
+
+    fn friction_coefficient(&self) -> Option<Real> {
+        Some(self.mu)
+    }
 }
 
 talus_core::inventory::submit! {
@@ -142,6 +138,7 @@ talus_core::inventory::submit! {
                   tangential spring kt = kt_over_kn kn capped by mu fn",
         params: PARAMS,
         build: |p| Ok(Box::new(Bilinear::from_params(p))),
+        example: &[("kn", 1e5), ("en2", 0.53), ("kt_over_kn", 0.42), ("mu", 0.46)],
     }
 }
 
@@ -151,6 +148,7 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use talus_core::Vector;
 
     fn kin(h: Real, vn: Real) -> ContactKinematics {
         ContactKinematics {
@@ -180,7 +178,7 @@ mod tests {
         let mut f_prev = 0.0;
         for k in 1..=n {
             let h = hm * k as Real / n as Real;
-            let r = law.respond(&kin(h, -1.0), &mut st);
+            let r = law.respond(&kin(h, -0.01), &mut st);
             work_in += 0.5 * (f_prev + r.force.y) * hm / n as Real;
             f_prev = r.force.y;
             dissipated += r.dissipated_normal;
@@ -189,7 +187,7 @@ mod tests {
         for k in (0..n).rev() {
             let h = hm * k as Real / n as Real;
             let r = if h > 0.0 {
-                law.respond(&kin(h, 1.0), &mut st).force.y
+                law.respond(&kin(h, 0.01), &mut st).force.y
             } else {
                 0.0
             };

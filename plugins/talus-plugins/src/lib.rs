@@ -5,5 +5,8 @@
 /// Makes sure every plugin below is linked; call it once before reading the registries.
 pub fn link() {
     talus_law_bilinear::link();
+    talus_law_walton_braun::link();
+    talus_law_spring_dashpot::link();
+    talus_law_hertz_mindlin::link();
     talus_obs_energy::link();
 }
