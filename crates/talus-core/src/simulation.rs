@@ -540,8 +540,13 @@ impl Simulation {
                     order.push(*e);
                 }
             }
-            let mut known: std::collections::BTreeSet<u64> = order.iter().map(|e| e.to_bits().get()).collect();
-            let is_alive = |e: &Entity| alive.binary_search_by_key(&e.to_bits(), |a| a.to_bits()).is_ok();
+            let mut known: std::collections::BTreeSet<u64> =
+                order.iter().map(|e| e.to_bits().get()).collect();
+            let is_alive = |e: &Entity| {
+                alive
+                    .binary_search_by_key(&e.to_bits(), |a| a.to_bits())
+                    .is_ok()
+            };
             for e in s.spawned.drain(..).chain(alive.iter().copied()) {
                 if is_alive(&e) && known.insert(e.to_bits().get()) {
                     order.push(e);

@@ -136,8 +136,13 @@ impl ShapeRecord {
 
     /// The shape of a record.
     pub fn shape(&self) -> Result<SpheroPolyhedron, String> {
-        SpheroPolyhedron::new(self.vertices.iter().map(v3).collect(), &self.faces, &self.free_edges, self.radius)
-            .map_err(|e| e.to_string())
+        SpheroPolyhedron::new(
+            self.vertices.iter().map(v3).collect(),
+            &self.faces,
+            &self.free_edges,
+            self.radius,
+        )
+        .map_err(|e| e.to_string())
     }
 }
 
@@ -145,7 +150,9 @@ impl Simulation {
     /// The full state now. The contact lists are marked for a fresh listing at the next step, as
     /// a restart from this snapshot does, so that both continue identically.
     pub fn snapshot(&mut self) -> Snapshot {
-        let shapes = (0..self.shape_count()).map(|k| ShapeRecord::of(self.shape(ShapeRef(k as u32)))).collect();
+        let shapes = (0..self.shape_count())
+            .map(|k| ShapeRecord::of(self.shape(ShapeRef(k as u32))))
+            .collect();
         let s = self.solver_mut();
         s.list_valid = false;
         s.table.invalidate();
@@ -169,7 +176,8 @@ impl Simulation {
                     velocity: a3(&b.vel),
                     angular_velocity: a3(&b.angvel),
                     mass: (!b.support).then_some(b.mass),
-                    inertia: (!b.support).then(|| a3(&b.inv_inertia.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 }))),
+                    inertia: (!b.support)
+                        .then(|| a3(&b.inv_inertia.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 }))),
                     force: a3(&b.force),
                     torque: a3(&b.torque),
                 }
@@ -180,15 +188,18 @@ impl Simulation {
             .pairs
             .iter()
             .flat_map(|p| {
-                p.slots.iter().filter(|x| x.active).map(move |x| ContactRecord {
-                    i: p.i,
-                    j: p.j,
-                    kind: x.cand.kind,
-                    feature_i: x.cand.feature_i,
-                    feature_j: x.cand.feature_j,
-                    point: a3(&x.point),
-                    state: x.state,
-                })
+                p.slots
+                    .iter()
+                    .filter(|x| x.active)
+                    .map(move |x| ContactRecord {
+                        i: p.i,
+                        j: p.j,
+                        kind: x.cand.kind,
+                        feature_i: x.cand.feature_i,
+                        feature_j: x.cand.feature_j,
+                        point: a3(&x.point),
+                        state: x.state,
+                    })
             })
             .collect();
         Snapshot {
@@ -210,7 +221,10 @@ impl Simulation {
     /// settings stay the scenario's.
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
         if snap.format != FORMAT || snap.version != VERSION {
-            return Err(format!("not a {FORMAT} version {VERSION} file (found {} {})", snap.format, snap.version));
+            return Err(format!(
+                "not a {FORMAT} version {VERSION} file (found {} {})",
+                snap.format, snap.version
+            ));
         }
         if snap.materials != self.materials() {
             return Err(format!(
@@ -221,13 +235,17 @@ impl Simulation {
         }
         let nb = snap.bodies.len() as u32;
         for b in &snap.bodies {
-            if b.shape as usize >= snap.shapes.len() || b.material as usize >= snap.materials.len() {
+            if b.shape as usize >= snap.shapes.len() || b.material as usize >= snap.materials.len()
+            {
                 return Err("a body refers to a missing shape or material".into());
             }
         }
         for c in &snap.contacts {
             if c.i >= c.j || c.j >= nb {
-                return Err(format!("contact ({}, {}) does not name two bodies in order", c.i, c.j));
+                return Err(format!(
+                    "contact ({}, {}) does not name two bodies in order",
+                    c.i, c.j
+                ));
             }
         }
         // Clear the world: bodies, supports, sub-contact mirrors.
@@ -251,23 +269,45 @@ impl Simulation {
                     b.orientation[3],
                 )),
             };
-            let velocity = Velocity { linear: v3(&b.velocity), angular: v3(&b.angular_velocity) };
+            let velocity = Velocity {
+                linear: v3(&b.velocity),
+                angular: v3(&b.angular_velocity),
+            };
             let shape = ShapeRef(base + b.shape);
             let e = match (&b.support, b.mass, b.inertia) {
-                (Some(name), _, _) => self.spawn_support(name, shape, b.material, pose, velocity, b.removed_at),
-                (None, Some(mass), Some(i)) => {
-                    self.spawn_body(shape, b.material, pose, velocity, Inertia { mass, principal: v3(&i) })
+                (Some(name), _, _) => {
+                    self.spawn_support(name, shape, b.material, pose, velocity, b.removed_at)
                 }
+                (None, Some(mass), Some(i)) => self.spawn_body(
+                    shape,
+                    b.material,
+                    pose,
+                    velocity,
+                    Inertia {
+                        mass,
+                        principal: v3(&i),
+                    },
+                ),
                 _ => return Err("a free body needs a mass and an inertia".into()),
             };
-            let _ = self.world_mut().insert_one(e, ContactForce { force: v3(&b.force), torque: v3(&b.torque) });
+            let _ = self.world_mut().insert_one(
+                e,
+                ContactForce {
+                    force: v3(&b.force),
+                    torque: v3(&b.torque),
+                },
+            );
         }
         self.relayout();
         let records: Vec<(u32, u32, Candidate, Vector, ContactState)> = snap
             .contacts
             .iter()
             .map(|c| {
-                let cand = Candidate { kind: c.kind, feature_i: c.feature_i, feature_j: c.feature_j };
+                let cand = Candidate {
+                    kind: c.kind,
+                    feature_i: c.feature_i,
+                    feature_j: c.feature_j,
+                };
                 (c.i, c.j, cand, v3(&c.point), c.state)
             })
             .collect();

@@ -521,8 +521,11 @@ impl ContactTable {
             if self.pairs.last().is_none_or(|p| (p.i, p.j) != (i, j)) {
                 let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
                 let class = ledger.class(a.material, b.material);
-                let Some(law) = class_law[class] else { continue };
-                self.pairs.push(Pair::new(i, j, class as u16, law, a.support || b.support));
+                let Some(law) = class_law[class] else {
+                    continue;
+                };
+                self.pairs
+                    .push(Pair::new(i, j, class as u16, law, a.support || b.support));
             }
             let p = self.pairs.last_mut().expect("pushed above");
             let mut slot = Slot::new(cand);
