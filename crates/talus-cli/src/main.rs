@@ -26,6 +26,16 @@ enum Command {
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Start from this checkpoint (a `prepared.json`, `checkpoint.json` or `final.json`)
+        /// instead of the scenario's bodies; no preparation is run.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Prepare the packing again even if the run folder already holds one.
+        #[arg(long)]
+        fresh: bool,
+        /// Solver threads (default: one per core). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
     },
     /// Check a scenario file without running it.
     Check {
@@ -44,7 +54,10 @@ fn main() -> ExitCode {
             scenario,
             out,
             quiet,
-        } => run::run(&scenario, out.as_deref(), quiet),
+            from,
+            fresh,
+            threads,
+        } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, threads }),
         Command::Check { scenario } => check(&scenario),
         Command::Plugins => {
             print!("{}", plugins_text());

@@ -1,143 +1,212 @@
-//! `talus run`: build a scenario, run it with a progress bar, write the run folder.
+//! `talus run`: prepare the packing if the scenario says so (or restart from a checkpoint), run
+//! with a progress bar, and write the run folder: `summary.json`, the observers' files,
+//! `checkpoint.json` (periodic) and `final.json` (the end state), `assumptions.md`.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use talus_core::driver::{run as drive, Progress};
+use talus_core::driver::{run as drive, Progress, RunPlan, RunStats};
 use talus_core::output::write_atomic;
+use talus_core::observer::Observer;
+use talus_core::{Real, Simulation, SimulationError};
+use talus_scenario::checkpoint;
+
+/// Options of `talus run`.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder (default `runs/<scenario name>`).
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Start from this checkpoint instead of the scenario's bodies (and skip the preparation).
+    pub from: Option<PathBuf>,
+    /// Prepare again even if the run folder holds a prepared packing.
+    pub fresh: bool,
+    /// Solver threads (0: one per core).
+    pub threads: usize,
+}
 
 /// What `summary.json` holds for any run.
 #[derive(Serialize)]
 struct Summary {
     scenario: String,
-    bodies: usize,
+    bricks: usize,
     dt: f64,
     critical_dt: Option<f64>,
     steps: u64,
     simulated_s: f64,
     wall_s: f64,
+    preparation_wall_s: f64,
     at_rest: bool,
     threads: usize,
     list_rebuilds: u64,
+    subcontact_refreshes: u64,
     /// Wall-clock seconds per phase: rebuild, contacts, integration, observers.
     phase_s: [f64; 4],
     /// Candidate and active sub-contacts at the end.
     subcontacts: (usize, usize),
     /// Largest |potential + kinetic + stored + dissipated - initial| over the samples, as a
-    /// fraction of the initial potential energy drop available (J/J); null without gravity work.
+    /// fraction of the initial potential energy relative to the lowest point reached (J/J).
     energy_balance_error: Option<f64>,
     final_budget: talus_core::EnergyBudget,
 }
 
-pub fn run(path: &Path, out: Option<&Path>, quiet: bool) -> ExitCode {
+/// Runs `plan` with a progress bar; tracks the worst energy balance error; writes periodic
+/// checkpoints.
+fn drive_with_bar(
+    sim: &mut Simulation,
+    observers: &mut [Box<dyn Observer>],
+    plan: &RunPlan,
+    out_dir: &Path,
+    quiet: bool,
+    label: &str,
+    checkpoint_every: Option<Real>,
+) -> Result<(RunStats, f64, f64), SimulationError> {
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    bar.set_style(ProgressStyle::with_template("{prefix} {bar:40} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_prefix(label.to_string());
+    let initial = sim.budget();
+    let start_total = initial.total();
+    let (mut worst, mut drop): (f64, f64) = (0.0, 0.0);
+    let mut next_checkpoint = checkpoint_every.map(|c| sim.time() + c);
+    let start_time = sim.time();
+    let result = drive(sim, observers, plan, out_dir, |sim, p: &Progress| {
+        if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
+            if sim.time() >= next - 0.5 * sim.settings().dt {
+                checkpoint::write(&out_dir.join("checkpoint.json"), &sim.snapshot()).map_err(SimulationError::Output)?;
+                next_checkpoint = Some(next + every);
+            }
+        }
+        let b = sim.budget();
+        worst = worst.max((b.total() - start_total).abs());
+        drop = drop.max(initial.potential - b.potential).max(b.dissipated());
+        let frac = ((p.time - start_time) / (p.end_time - start_time)).clamp(0.0, 1.0);
+        bar.set_position((frac * 1000.0) as u64);
+        let rate = p.steps as f64 / p.wall_s.max(1e-9);
+        let left = (p.end_time - p.time) / sim.settings().dt / rate.max(1e-9);
+        bar.set_message(format!("t = {:.3} / {:.3} s, {:.0} steps/s, {:.0} s left", p.time, p.end_time, rate, left));
+        Ok(())
+    });
+    bar.finish_and_clear();
+    let stats = result?;
+    Ok((stats, worst, drop))
+}
+
+pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     let loaded = match talus_scenario::load(path) {
         Ok(l) => l,
         Err(e) => return fail(&e.to_string()),
     };
-    let mut built = match loaded.build() {
-        Ok(b) => b,
-        Err(e) => return fail(&e.to_string()),
-    };
-    let out_dir: PathBuf = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
+    let out_dir: PathBuf = opts.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
     if let Err(e) = std::fs::create_dir_all(&out_dir) {
         return fail(&format!("cannot create {}: {e}", out_dir.display()));
     }
-    let bodies = built
-        .sim
-        .world()
-        .query::<&talus_core::Inertia>()
-        .iter()
-        .count();
+    match run_in(&loaded, &out_dir, opts) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(&e),
+    }
+}
+
+fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) -> Result<(), String> {
+    let s = &loaded.scenario;
+    let mut built = loaded.build().map_err(|e| e.to_string())?;
+    built.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+    let bricks = built.sim.world().query::<&talus_core::Inertia>().iter().count();
+    if !s.assumptions.is_empty() {
+        let text: String = s.assumptions.iter().map(|a| format!("- {a}\n")).collect();
+        write_atomic(&out_dir.join("assumptions.md"), format!("# Assumptions of `{}`\n\n{text}", s.name).as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
     eprintln!(
-        "talus: {} - {} bodies, dt = {:e} s (critical {}), {} s simulated, {} threads -> {}",
-        loaded.scenario.name,
-        bodies,
-        loaded.scenario.dt,
-        built
-            .critical_dt
-            .map_or("n/a".into(), |c| format!("{c:.2e} s")),
-        loaded.scenario.duration,
-        rayon_threads(),
+        "talus: {} - {} bricks, dt = {:e} s (critical {}), {} s simulated, {} threads -> {}",
+        s.name,
+        bricks,
+        s.dt,
+        built.critical_dt.map_or("n/a".into(), |c| format!("{c:.2e} s")),
+        s.duration,
+        built.sim.threads(),
         out_dir.display()
     );
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(1000)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let initial = built.sim.budget();
-    let mut worst: f64 = 0.0;
-    let mut peak_drop: f64 = 0.0;
-    let start_total = initial.total();
-    let result = drive(
+
+    // The starting state: a checkpoint, a prepared packing, or the scenario's bodies.
+    let mut preparation_wall_s = 0.0;
+    if let Some(from) = &opts.from {
+        let snap = checkpoint::read(from)?;
+        built.sim.restore(&snap).map_err(|e| format!("{}: {e}", from.display()))?;
+        eprintln!("talus: restarted from {} at t = {} s", from.display(), snap.time);
+    } else if s.preparation.is_some() {
+        let prepared = out_dir.join("prepared.json");
+        if opts.fresh || !prepared.exists() {
+            let mut prep = loaded.build_preparation().map_err(|e| e.to_string())?;
+            prep.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+            let (stats, _, _) = drive_with_bar(&mut prep.sim, &mut [], &prep.plan, out_dir, opts.quiet, "preparing", None)
+                .map_err(|e| e.to_string())?;
+            preparation_wall_s = stats.wall_s;
+            let snap = prep.sim.snapshot();
+            checkpoint::write(&prepared, &snap)?;
+            eprintln!(
+                "talus: prepared in {:.1} s ({} steps, {}at rest) -> {}",
+                stats.wall_s,
+                stats.steps,
+                if stats.at_rest { "" } else { "not " },
+                prepared.display()
+            );
+        } else {
+            eprintln!("talus: reusing the prepared packing {} (--fresh to pour again)", prepared.display());
+        }
+        let snap = checkpoint::read(&prepared)?;
+        built.sim.restore(&snap).map_err(|e| format!("{}: {e}", prepared.display()))?;
+        built.sim.restart_clock();
+        // The preparation kept every support; the run removes them as the scenario says.
+        for sup in &s.supports {
+            built.sim.set_removal_time(&sup.name, sup.removed_at);
+        }
+    }
+
+    let (stats, worst, drop) = drive_with_bar(
         &mut built.sim,
         &mut built.observers,
         &built.plan,
-        &out_dir,
-        |sim, p: &Progress| {
-            let b = sim.budget();
-            worst = worst.max((b.total() - start_total).abs());
-            peak_drop = peak_drop
-                .max(initial.potential - b.potential)
-                .max(b.dissipated());
-            let frac = (p.time / p.end_time).clamp(0.0, 1.0);
-            bar.set_position((frac * 1000.0) as u64);
-            let rate = p.steps as f64 / p.wall_s.max(1e-9);
-            let left = (p.end_time - p.time) / sim.settings().dt / rate.max(1e-9);
-            bar.set_message(format!(
-                "t = {:.4} / {:.4} s, {:.0} steps/s, {:.0} s left",
-                p.time, p.end_time, rate, left
-            ));
-            Ok(())
-        },
-    );
-    bar.finish_and_clear();
-    let stats = match result {
-        Ok(s) => s,
-        Err(e) => return fail(&e.to_string()),
-    };
+        out_dir,
+        opts.quiet,
+        "running",
+        s.checkpoint_interval,
+    )
+    .map_err(|e| e.to_string())?;
     let summary = Summary {
-        scenario: loaded.scenario.name.clone(),
-        bodies,
-        dt: loaded.scenario.dt,
+        scenario: s.name.clone(),
+        bricks,
+        dt: s.dt,
         critical_dt: built.critical_dt,
         steps: stats.steps,
         simulated_s: built.sim.time(),
         wall_s: stats.wall_s,
+        preparation_wall_s,
         at_rest: stats.at_rest,
-        threads: rayon_threads(),
+        threads: built.sim.threads(),
         list_rebuilds: built.sim.list_rebuilds(),
+        subcontact_refreshes: built.sim.subcontact_refreshes(),
         phase_s: {
             let t = built.sim.phase_times();
             [t.rebuild, t.contacts, t.integration, t.observers].map(|d| d.as_secs_f64())
         },
         subcontacts: built.sim.subcontact_counts(),
-        energy_balance_error: (peak_drop > 0.0).then(|| worst / peak_drop),
+        energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
     };
+    checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    if let Err(e) = write_atomic(&out_dir.join("summary.json"), json.as_bytes()) {
-        return fail(&format!("cannot write summary.json: {e}"));
-    }
+    write_atomic(&out_dir.join("summary.json"), json.as_bytes()).map_err(|e| format!("cannot write summary.json: {e}"))?;
     eprintln!(
-        "talus: done, {} steps in {:.1} s ({:.0} steps/s){}",
+        "talus: done, {} steps in {:.1} s ({:.0} steps/s, {:.2e} body-steps/s){}",
         stats.steps,
         stats.wall_s,
         stats.steps as f64 / stats.wall_s.max(1e-9),
+        stats.steps as f64 * bricks as f64 / stats.wall_s.max(1e-9),
         if stats.at_rest { ", mass at rest" } else { "" }
     );
-    ExitCode::SUCCESS
-}
-
-fn rayon_threads() -> usize {
-    rayon::current_num_threads()
+    Ok(())
 }
 
 fn fail(msg: &str) -> ExitCode {

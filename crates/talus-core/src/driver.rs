@@ -43,13 +43,13 @@ pub struct Progress {
 }
 
 /// Runs `sim` as `plan` says: observers start, sample at every output time, finish at the end.
-/// `on_sample` is called after each sample (progress bars, checkpoints).
+/// `on_sample` is called after each sample (progress bars, checkpoints: it may take snapshots).
 pub fn run(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     out_dir: &Path,
-    mut on_sample: impl FnMut(&Simulation, &Progress) -> Result<(), SimulationError>,
+    mut on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     let out = |e: std::io::Error| SimulationError::Output(e.to_string());
     for o in observers.iter_mut() {

@@ -292,6 +292,33 @@ impl Simulation {
         self.solver.class_law[class].map(|l| self.solver.laws[l as usize].name.as_str())
     }
 
+    /// Sets the removal time (s) of the support called `name`; false if there is none.
+    pub fn set_removal_time(&mut self, name: &str, removed_at: Option<Real>) -> bool {
+        let found: Vec<Entity> = self
+            .world
+            .query::<(Entity, &Name, &Support)>()
+            .iter()
+            .filter(|(_, n, _)| n.0 == name)
+            .map(|(e, ..)| e)
+            .collect();
+        for &e in &found {
+            if let Ok(mut sp) = self.world.get::<&mut Support>(e) {
+                sp.removed_at = removed_at;
+            }
+        }
+        let s = &mut self.solver;
+        s.next_removal = self.world.query::<&Support>().iter().filter_map(|sp| sp.removed_at).reduce(Real::min);
+        !found.is_empty()
+    }
+
+    /// Starts the clock again: time and step count to zero and an empty dissipation ledger, the
+    /// bodies and their contact histories kept (a run proper starting from a prepared packing).
+    pub fn restart_clock(&mut self) {
+        let s = &mut self.solver;
+        (s.time, s.steps, s.time_origin, s.step_origin) = (0.0, 0, 0.0, 0);
+        s.ledger = EnergyLedger::new(s.materials.len());
+    }
+
     /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
         self.solver.pool = std::sync::Arc::new(make_pool(threads)?);

@@ -86,6 +86,15 @@ pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
     })
 }
 
+/// Which phase of a scenario to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// The preparation of the packing (the pour).
+    Preparation,
+    /// The run proper.
+    Run,
+}
+
 /// A simulation ready to run, with its observers and plan.
 pub struct Built {
     /// The simulation, bodies and supports spawned, laws set.
@@ -112,7 +121,24 @@ impl Loaded {
     /// Builds the simulation: checks every name, value and domain, computes the mass properties
     /// of each free shape (in its principal frame), spawns everything and checks the time step.
     pub fn build(&self) -> Result<Built, ScenarioError> {
+        self.build_phase(Phase::Run)
+    }
+
+    /// Builds the simulation of the preparation (the pour): its laws replace the run's for the
+    /// pairs it lists, supports stay whatever their removal time, and its duration and rest
+    /// criterion make the plan. An error if the scenario has no preparation.
+    pub fn build_preparation(&self) -> Result<Built, ScenarioError> {
+        self.build_phase(Phase::Preparation)
+    }
+
+    fn build_phase(&self, phase: Phase) -> Result<Built, ScenarioError> {
         let s = &self.scenario;
+        let prep = match phase {
+            Phase::Run => None,
+            Phase::Preparation => Some(s.preparation.as_ref().ok_or_else(|| {
+                self.err("preparation".into(), &[], "the scenario has no `preparation`")
+            })?),
+        };
         let positive = |x: f64| x > 0.0 && x.is_finite();
         for (field, v) in [
             ("dt", s.dt),
@@ -234,7 +260,7 @@ impl Loaded {
                     linear: v3(d.velocity),
                     angular: v3(d.angular_velocity),
                 },
-                d.removed_at,
+                if prep.is_some() { None } else { d.removed_at },
             );
             support_materials.push(m);
         }
@@ -311,15 +337,25 @@ impl Loaded {
                     limit,
                     frame,
                     random_orientation_seed,
+                    max_tilt_deg,
+                    orientation,
                     velocity,
                     ..
                 } => {
                     let frame = rotation(frame).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    let base = rotation(orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    if let Some(t) = max_tilt_deg {
+                        if !(0.0..=180.0).contains(t) {
+                            return Err(self.err(format!("{entry}.max_tilt_deg"), &at, format!("must be in [0, 180] degrees, got {t}")));
+                        }
+                    }
                     let mut rng = random_orientation_seed.map(rng::SplitMix64::new);
                     let max = limit.unwrap_or(u32::MAX) as u64;
                     let mut placed = 0u64;
-                    'sites: for c in 0..counts[2] {
-                        for b in 0..counts[1] {
+                    // Layer by layer along the lattice's second axis, so that a `limit` leaves the
+                    // last layer partly filled.
+                    'sites: for b in 0..counts[1] {
+                        for c in 0..counts[2] {
                             for a in 0..counts[0] {
                                 if placed >= max {
                                     break 'sites;
@@ -329,10 +365,12 @@ impl Loaded {
                                     b as Real * spacing[1],
                                     c as Real * spacing[2],
                                 );
-                                let r = match rng.as_mut() {
-                                    Some(g) => g.rotation(),
-                                    None => Rotation::identity(),
+                                let random = match (rng.as_mut(), max_tilt_deg) {
+                                    (Some(g), None) => g.rotation(),
+                                    (Some(g), Some(t)) => g.yaw_tilt(t.to_radians()),
+                                    (None, _) => Rotation::identity(),
                                 };
+                                let r = frame * random * base;
                                 sim.spawn_body(
                                     sref,
                                     m,
@@ -365,7 +403,19 @@ impl Loaded {
 
         // Contact laws per material pair.
         let mut seen = HashMap::new();
-        for (k, c) in s.contacts.iter().enumerate() {
+        // In a preparation, its entries replace the run's for the pairs they name.
+        let same = |a: &ContactDef, b: &ContactDef| {
+            let key = |c: &ContactDef| {
+                let (x, y) = (c.materials.0.clone(), c.materials.1.clone());
+                if x <= y { (x, y) } else { (y, x) }
+            };
+            key(a) == key(b)
+        };
+        let contacts: Vec<&ContactDef> = match prep {
+            None => s.contacts.iter().collect(),
+            Some(p) => p.contacts.iter().chain(s.contacts.iter().filter(|c| !p.contacts.iter().any(|o| same(o, c)))).collect(),
+        };
+        for (k, c) in contacts.into_iter().enumerate() {
             let entry = format!("contacts[{k}]");
             let law_at = |k: usize| -> Vec<&str> {
                 std::iter::once("contacts")

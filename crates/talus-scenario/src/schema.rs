@@ -49,6 +49,33 @@ pub struct Scenario {
     /// Observers attached to the run.
     #[serde(default)]
     pub observers: Vec<ObserverDef>,
+    /// How the packing is prepared before the run (a pour), if it is.
+    #[serde(default)]
+    pub preparation: Option<Preparation>,
+    /// Write `checkpoint.json` in the run folder every this much simulated time (s).
+    #[serde(default)]
+    pub checkpoint_interval: Option<f64>,
+    /// The assumptions the scenario makes where its reference is silent, one sentence each;
+    /// copied into the run folder's `assumptions.md` and the report.
+    #[serde(default)]
+    pub assumptions: Vec<String>,
+}
+
+/// The preparation of a packing: the same bodies and supports (removal times ignored: a gate
+/// stays closed), run with these contact laws until at rest; its final state is saved as
+/// `prepared.json` in the run folder and the run proper starts from it, at t = 0 with an empty
+/// dissipation ledger.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preparation {
+    /// Longest preparation (s).
+    pub duration: f64,
+    /// Stop earlier when at rest.
+    #[serde(default)]
+    pub stop_at_rest: Option<RestCriterion>,
+    /// Laws used while preparing, per material pair; pairs not listed keep the run's law.
+    #[serde(default)]
+    pub contacts: Vec<ContactDef>,
 }
 
 fn default_gravity() -> Vec3 {
@@ -169,7 +196,8 @@ pub enum BodiesDef {
         #[serde(default)]
         angular_velocity: Vec3,
     },
-    /// Bodies on a lattice: site `(a, b, c)` is at `origin + frame (a dx, b dy, c dz)`.
+    /// Bodies on a lattice: site `(a, b, c)` is at `origin + frame (a dx, b dy, c dz)`, filled
+    /// layer by layer along `b`; each body turned by `frame * random * orientation`.
     Lattice {
         shape: String,
         material: String,
@@ -185,9 +213,17 @@ pub enum BodiesDef {
         /// Orientation of the lattice axes in the world.
         #[serde(default)]
         frame: Orientation,
-        /// Uniformly random orientations from this seed; `None` keeps every body unrotated.
+        /// Orientation of every body before the random part, in the lattice frame.
+        #[serde(default)]
+        orientation: Orientation,
+        /// Random orientations from this seed (uniform over all rotations, unless
+        /// `max_tilt_deg` is given); `None` keeps every body at `orientation`.
         #[serde(default)]
         random_orientation_seed: Option<u64>,
+        /// With a seed: a uniformly random turn about the lattice's second axis (the vertical of
+        /// a pour), then a tilt about a random perpendicular axis by at most this angle (deg).
+        #[serde(default)]
+        max_tilt_deg: Option<f64>,
         /// Initial velocity of every body (m/s).
         #[serde(default)]
         velocity: Vec3,

@@ -91,8 +91,15 @@ impl ContactLaw for Bilinear {
         } else {
             (fn_prev + kn * dh.max(0.0)).min(self.en2 * kn * h)
         };
-        let on_unloading_line = fn_new.min(self.en2 * kn * h);
-        let stored_n = on_unloading_line * on_unloading_line / (2.0 * self.en2 * kn);
+        // What a full unloading from (h, fn) returns: along the line en2 kn h if the force is on
+        // or above it; from below it (after a change of law or of stiffness share) the force
+        // stays at fn down to the line, then follows it.
+        let line = self.en2 * kn * h;
+        let stored_n = if fn_new >= line {
+            0.5 * line * h
+        } else {
+            fn_new * h - fn_new * fn_new / (2.0 * self.en2 * kn)
+        };
         let dissipated_normal =
             trapezoid_work(fn_prev, fn_new, normal_approach(kin)) - (stored_n - st.stored_normal);
 

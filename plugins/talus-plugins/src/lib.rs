@@ -9,4 +9,5 @@ pub fn link() {
     talus_law_spring_dashpot::link();
     talus_law_hertz_mindlin::link();
     talus_obs_energy::link();
+    talus_obs_vtk::link();
 }
