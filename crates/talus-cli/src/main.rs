@@ -44,6 +44,21 @@ enum Command {
     },
     /// List the registered contact laws and observers with their parameters.
     Plugins,
+    /// Time steps of a prepared pour of bricks flowing on a 45 deg board; prints one JSON object.
+    Bench {
+        /// Number of bricks.
+        #[arg(long, default_value_t = 6300)]
+        bodies: usize,
+        /// Steps to time.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Solver threads (default: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Folder of the cached prepared states.
+        #[arg(long, default_value = "runs/bench")]
+        cache: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -59,6 +74,15 @@ fn main() -> ExitCode {
             threads,
         } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, threads }),
         Command::Check { scenario } => check(&scenario),
+        Command::Bench { bodies, steps, threads, cache } => {
+            match talus::bench::bench(&talus::bench::BenchOptions { bodies, steps, threads, cache }) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Plugins => {
             print!("{}", plugins_text());
             ExitCode::SUCCESS

@@ -1,0 +1,148 @@
+//! `talus bench`: the one place where speed is measured.
+//!
+//! Prepares once (cached as a checkpoint) a pour of N bricks dropped in a block onto a 45 deg
+//! board and flowing down it for 0.25 s, then times K steps from that state and prints one JSON object.
+//! The prepared state is an ordinary checkpoint (see `docs/checkpoint.md`): the same packing can
+//! be handed to another DEM code for a side-by-side comparison.
+
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use talus_scenario::checkpoint;
+
+/// Options of `talus bench`.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Number of bricks.
+    pub bodies: usize,
+    /// Steps to time.
+    pub steps: u64,
+    /// Solver threads (0: one per core).
+    pub threads: usize,
+    /// Folder of the cached prepared states.
+    pub cache: PathBuf,
+}
+
+/// What `talus bench` prints.
+#[derive(Serialize)]
+struct BenchResult {
+    bodies: usize,
+    steps: u64,
+    threads: usize,
+    dt: f64,
+    wall_s: f64,
+    body_steps_per_s: f64,
+    /// Candidate sub-contacts (level 2) and active ones, at the end.
+    candidate_subcontacts: usize,
+    active_subcontacts: usize,
+    body_pairs: usize,
+    /// Candidate evaluations per second (candidates x steps / wall time, end-of-run candidates).
+    subcontact_evals_per_s: f64,
+    /// Share of the wall time per phase.
+    share_list_rebuild: f64,
+    share_contacts: f64,
+    share_integration: f64,
+    share_observers: f64,
+    list_rebuilds: u64,
+    subcontact_refreshes: u64,
+    peak_rss_mb: f64,
+    prepared_state: String,
+}
+
+/// The bench's scenario for `n` bricks: a block of bricks above a 45 deg board, as RON text.
+pub fn scenario_text(n: usize) -> String {
+    let side = ((n as f64 / 10.0).sqrt().ceil() as usize).max(1);
+    let layers = n.div_ceil(side * side);
+    format!(
+        r#"Scenario(
+    name: "bench-{n}",
+    dt: 1e-5,
+    duration: 0.25,
+    output_interval: 0.01,
+    materials: [(name: "brick", density: 1700.0), (name: "forex")],
+    shapes: {{
+        "brick": RoundedBox(size: (0.031, 0.015, 0.008), radius: 0.001),
+        "board": Board(length: 8.0, width: 8.0, radius: 0.001),
+    }},
+    supports: [(name: "slope", shape: "board", material: "forex", position: (0.0, 0.0, 0.0),
+                orientation: AxisAngle(axis: (0.0, 0.0, 1.0), degrees: -45.0))],
+    bodies: [
+        Lattice(shape: "brick", material: "brick", origin: (-1.5, 1.5226, -{half:.4}),
+                spacing: (0.0365, 0.017, 0.0365), counts: ({side}, {layers}, {side}), limit: {n},
+                frame: AxisAngle(axis: (0.0, 0.0, 1.0), degrees: -45.0),
+                orientation: AxisAngle(axis: (1.0, 0.0, 0.0), degrees: -90.0),
+                random_orientation_seed: 7, max_tilt_deg: 15.0),
+    ],
+    contacts: [
+        (materials: ("brick", "forex"), law: "bilinear", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)),
+        (materials: ("brick", "brick"), law: "bilinear", params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86)),
+    ],
+)"#,
+        half = (side - 1) as f64 * 0.0365 / 2.0
+    )
+}
+
+/// Runs the bench; prints the JSON object on stdout.
+pub fn bench(opts: &BenchOptions) -> Result<(), String> {
+    let text = scenario_text(opts.bodies);
+    let file = Path::new("bench.ron");
+    let loaded = talus_scenario::parse(&text, file).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&opts.cache).map_err(|e| format!("{}: {e}", opts.cache.display()))?;
+    let cached = opts.cache.join(format!("pour-{}.json", opts.bodies));
+    if !cached.exists() {
+        eprintln!("talus bench: preparing {} bricks (0.25 s of pour and flow), cached in {}", opts.bodies, cached.display());
+        let mut prep = loaded.build().map_err(|e| e.to_string())?;
+        prep.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+        let steps = (prep.plan.duration / prep.sim.settings().dt).round() as u64;
+        prep.sim.advance(steps, &mut []);
+        checkpoint::write(&cached, &prep.sim.snapshot())?;
+    }
+    let mut built = loaded.build().map_err(|e| e.to_string())?;
+    built.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+    built.sim.restore(&checkpoint::read(&cached)?)?;
+    // One step outside the timing: it lays out the arrays and lists every pair.
+    built.sim.advance(1, &mut []);
+    let before = built.sim.phase_times();
+    let (rebuilds0, refreshes0) = (built.sim.list_rebuilds(), built.sim.subcontact_refreshes());
+    let t0 = Instant::now();
+    built.sim.advance(opts.steps, &mut []);
+    let wall = t0.elapsed().as_secs_f64();
+    let after = built.sim.phase_times();
+    let share = |a: std::time::Duration, b: std::time::Duration| (a - b).as_secs_f64() / wall;
+    let (cands, active) = built.sim.subcontact_counts();
+    let bodies = built.sim.world().query::<&talus_core::Inertia>().iter().count();
+    let result = BenchResult {
+        bodies,
+        steps: opts.steps,
+        threads: built.sim.threads(),
+        dt: built.sim.settings().dt,
+        wall_s: wall,
+        body_steps_per_s: bodies as f64 * opts.steps as f64 / wall,
+        candidate_subcontacts: cands,
+        active_subcontacts: active,
+        body_pairs: built.sim.pair_count(),
+        subcontact_evals_per_s: cands as f64 * opts.steps as f64 / wall,
+        share_list_rebuild: share(after.rebuild, before.rebuild),
+        share_contacts: share(after.contacts, before.contacts),
+        share_integration: share(after.integration, before.integration),
+        share_observers: share(after.observers, before.observers),
+        list_rebuilds: built.sim.list_rebuilds() - rebuilds0,
+        subcontact_refreshes: built.sim.subcontact_refreshes() - refreshes0,
+        peak_rss_mb: peak_rss_mb(),
+        prepared_state: cached.display().to_string(),
+    };
+    println!("{}", serde_json::to_string(&result).map_err(|e| e.to_string())?);
+    Ok(())
+}
+
+/// Peak resident memory of this process (MB), from /proc (0 where unavailable).
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<f64>().ok()))
+        })
+        .map_or(0.0, |kb| kb / 1024.0)
+}
