@@ -32,6 +32,7 @@ fn brick_slides_down_45_deg_at_g_sin_minus_mu_cos() {
     let t = 45f64.to_radians();
     let expected = G * (t.sin() - 0.46 * t.cos());
     assert!((expected - 3.746).abs() < 1e-3);
+    eprintln!("brick on 45 deg: a = {a:.5} m/s2 (closed form {expected:.5})");
     assert!(
         (a - expected).abs() < 0.01 * expected,
         "a = {a} m/s2, expected {expected}"
@@ -58,6 +59,7 @@ fn brick_sticks_on_20_deg() {
     b.sim.advance(20_000, &mut []);
     let (pose, vel, _) = only_body(&b.sim);
     let slid = (pose.position - start).dot(&d);
+    eprintln!("brick on 20 deg: slid {slid:.3e} m in 0.2 s");
     // Elastic creep of the tangential springs: m g sin t / (4 kt) = 0.12 um; allow 10 um.
     assert!(slid.abs() < 1e-5, "slid {slid} m in 0.2 s");
     assert!(
@@ -73,6 +75,7 @@ fn sphere_rolls_down_20_deg_at_five_sevenths_g_sin() {
     assert!(t.tan() <= 3.5 * 0.46);
     let a = acceleration("sphere-roll-20.ron", &[], &downhill(20.0), 0.05, 0.2);
     let expected = 5.0 / 7.0 * G * t.sin();
+    eprintln!("sphere rolling on 20 deg: a = {a:.5} m/s2 (closed form {expected:.5})");
     assert!(
         (a - expected).abs() < 0.01 * expected,
         "a = {a} m/s2, expected {expected}"
@@ -91,6 +94,7 @@ fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
         sum += speed_along(&b.sim, &Vector::x());
     }
     let v = sum / 50.0;
+    eprintln!("sphere launched: v / v0 = {:.5} (5/7 = {:.5})", v / v0, 5.0 / 7.0);
     let (_, vel, _) = only_body(&b.sim);
     // Rolling: the contact point is at rest, v = omega r (sphere radius 10 mm, contact mid-overlap).
     assert!((vel.angular.z * -0.01 - vel.linear.x).abs() < 0.01 * v0);

@@ -39,6 +39,7 @@ fn duration(m: f64, k: f64, en2: f64) -> f64 {
 fn sphere_on_board_restitution_and_duration() {
     for en2 in [0.53, 0.13] {
         let (ratio, t, m, dt) = impact("sphere-impact.ron", en2);
+        eprintln!("sphere en2 {en2}: ratio {ratio:.6} (sqrt {:.6}), duration {t:.6e} s (closed form {:.6e})", en2.sqrt(), duration(m, 1e5, en2));
         assert!(
             (ratio - en2.sqrt()).abs() < 1e-3,
             "en2 {en2}: rebound ratio {ratio}, expected {}",
@@ -57,6 +58,7 @@ fn sphere_on_board_restitution_and_duration() {
 fn brick_falling_flat_restitution_and_duration() {
     for en2 in [0.53, 0.13] {
         let (ratio, t, m, dt) = impact("brick-flat-impact.ron", en2);
+        eprintln!("brick en2 {en2}: ratio {ratio:.6} (sqrt {:.6}), duration {t:.6e} s (closed form {:.6e})", en2.sqrt(), duration(m, 4e5, en2));
         assert!(
             (ratio - en2.sqrt()).abs() < 1e-3,
             "en2 {en2}: rebound ratio {ratio}, expected {}",
@@ -90,6 +92,7 @@ fn brick_dropped_flat_rebounds_to_en2_h0() {
         }
     }
     let ratio = apex / h0;
+    eprintln!("brick drop: rebound height / h0 = {ratio:.5} (en2 = 0.53)");
     assert!(
         (ratio - 0.53).abs() < 0.02 * 0.53,
         "rebound height ratio {ratio}, expected 0.53"

@@ -373,6 +373,7 @@ pub struct CandidateScratch {
     near_vj: Vec<u32>,
     near_ei: Vec<u32>,
     near_ej: Vec<u32>,
+    locals: Vec<Vector>,
 }
 
 /// Whether a point (world) lies within `reach` (m) of the core bounding box of `s`.
@@ -429,6 +430,7 @@ pub fn candidates(
         near_vj,
         near_ei,
         near_ej,
+        locals,
     } = scratch;
     let near_vertices = |s: &PosedShape, other: &PosedShape, out: &mut Vec<u32>| {
         out.clear();
@@ -492,24 +494,41 @@ pub fn candidates(
             }
         }
     }
-    let plane_near =
-        |p: &Vector, s: &PosedShape, f: usize| face_height(&s.to_local(p), s, f).abs() < reach;
+    // Vertex-face: each near vertex brought once into the other body's frame.
+    let face_near = |local: &Vector, s: &PosedShape, f: usize| {
+        face_height(local, s, f).abs() < reach && local_point_face_distance(local, s.shape, f) < reach
+    };
     for &a in near_vi.iter() {
-        let pa = &si.vertices[a as usize];
+        let local = sj.to_local(&si.vertices[a as usize]);
         for f in 0..sj.shape.face_count() {
-            if plane_near(pa, sj, f) && point_face_distance(pa, sj, f) < reach {
+            if face_near(&local, sj, f) {
                 push(SubContactKind::VertexFace, a, f as u32);
             }
         }
     }
+    locals.clear();
+    locals.extend(near_vj.iter().map(|&b| si.to_local(&sj.vertices[b as usize])));
     for f in 0..si.shape.face_count() {
-        for &b in near_vj.iter() {
-            let pb = &sj.vertices[b as usize];
-            if plane_near(pb, si, f) && point_face_distance(pb, si, f) < reach {
+        for (&b, local) in near_vj.iter().zip(locals.iter()) {
+            if face_near(local, si, f) {
                 push(SubContactKind::FaceVertex, f as u32, b);
             }
         }
     }
+}
+
+/// Distance (m) from `local` (a point in the frame of `shape`) to face `f` (the closed polygon).
+fn local_point_face_distance(local: &Vector, shape: &crate::shape::SpheroPolyhedron, f: usize) -> Real {
+    let face = shape.face(f);
+    let lv = shape.vertices();
+    let off = shape.face_offset(f);
+    let en = shape.edge_normals();
+    if face.iter().enumerate().all(|(k, &v)| (local - lv[v as usize]).dot(&en[off + k]) >= 0.0) {
+        return (local - lv[face[0] as usize]).dot(&shape.face_normals()[f]).abs();
+    }
+    (0..face.len())
+        .map(|k| point_segment_distance(local, &lv[face[k] as usize], &lv[face[(k + 1) % face.len()] as usize]))
+        .fold(Real::INFINITY, Real::min)
 }
 
 /// Every active sub-contact between two posed shapes, found by testing all feature pairs near
