@@ -21,6 +21,9 @@ pub struct BenchOptions {
     pub threads: usize,
     /// Folder of the cached prepared states.
     pub cache: PathBuf,
+    /// Level-1 and level-2 Verlet margins (m).
+    pub pair_margin: f64,
+    pub subcontact_margin: f64,
 }
 
 /// What `talus bench` prints.
@@ -30,6 +33,8 @@ struct BenchResult {
     steps: u64,
     threads: usize,
     dt: f64,
+    pair_margin: f64,
+    subcontact_margin: f64,
     wall_s: f64,
     body_steps_per_s: f64,
     /// Candidate sub-contacts (level 2) and active ones, at the end.
@@ -50,13 +55,15 @@ struct BenchResult {
 }
 
 /// The bench's scenario for `n` bricks: a block of bricks above a 45 deg board, as RON text.
-pub fn scenario_text(n: usize) -> String {
+pub fn scenario_text(n: usize, pair_margin: f64, subcontact_margin: f64) -> String {
     let side = ((n as f64 / 10.0).sqrt().ceil() as usize).max(1);
     let layers = n.div_ceil(side * side);
     format!(
         r#"Scenario(
     name: "bench-{n}",
     dt: 1e-5,
+    pair_margin: {pair_margin:e},
+    subcontact_margin: {subcontact_margin:e},
     duration: 0.25,
     output_interval: 0.01,
     materials: [(name: "brick", density: 1700.0), (name: "forex")],
@@ -84,7 +91,7 @@ pub fn scenario_text(n: usize) -> String {
 
 /// Runs the bench; prints the JSON object on stdout.
 pub fn bench(opts: &BenchOptions) -> Result<(), String> {
-    let text = scenario_text(opts.bodies);
+    let text = scenario_text(opts.bodies, opts.pair_margin, opts.subcontact_margin);
     let file = Path::new("bench.ron");
     let loaded = talus_scenario::parse(&text, file).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(&opts.cache).map_err(|e| format!("{}: {e}", opts.cache.display()))?;
@@ -116,6 +123,8 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         steps: opts.steps,
         threads: built.sim.threads(),
         dt: built.sim.settings().dt,
+        pair_margin: opts.pair_margin,
+        subcontact_margin: opts.subcontact_margin,
         wall_s: wall,
         body_steps_per_s: bodies as f64 * opts.steps as f64 / wall,
         candidate_subcontacts: cands,

@@ -58,6 +58,12 @@ enum Command {
         /// Folder of the cached prepared states.
         #[arg(long, default_value = "runs/bench")]
         cache: PathBuf,
+        /// Level-1 Verlet margin (m).
+        #[arg(long, default_value_t = 5e-3)]
+        pair_margin: f64,
+        /// Level-2 Verlet margin (m).
+        #[arg(long, default_value_t = 5e-4)]
+        subcontact_margin: f64,
     },
 }
 
@@ -74,8 +80,9 @@ fn main() -> ExitCode {
             threads,
         } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, threads }),
         Command::Check { scenario } => check(&scenario),
-        Command::Bench { bodies, steps, threads, cache } => {
-            match talus::bench::bench(&talus::bench::BenchOptions { bodies, steps, threads, cache }) {
+        Command::Bench { bodies, steps, threads, cache, pair_margin, subcontact_margin } => {
+            let opts = talus::bench::BenchOptions { bodies, steps, threads, cache, pair_margin, subcontact_margin };
+            match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e}");
