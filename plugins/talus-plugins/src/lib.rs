@@ -10,4 +10,7 @@ pub fn link() {
     talus_law_hertz_mindlin::link();
     talus_obs_energy::link();
     talus_obs_vtk::link();
+    talus_obs_fields::link();
+    talus_obs_impacts::link();
+    talus_law_template::link();
 }

@@ -1,0 +1,167 @@
+//! A per-contact event log: one CSV row for every sub-contact that ends.
+//!
+//! After every step the observer adds, per body pair, the energy its sub-contacts dissipated in
+//! that step (normal and friction, J). When one of the pair's sub-contacts ends, it logs a row
+//! with the time, the point where the sub-contact was last active, the pair, whether one body is
+//! a support, and the energy **the pair** dissipated since the pair's previous logged event (or
+//! since its first touch), then restarts the pair's sum. A pair that touches on one point and
+//! parts logs exactly the energy of that impact; a brick resting on several points logs, as each
+//! point ends, the energy of all its points since the last one ended. The logged energies plus
+//! what is still pending in pairs that have not yet ended a sub-contact
+//! ([`ImpactsObserver::pending_dissipation`]) sum to all the energy the contacts dissipated
+//! since the start (the ledger's total), which is what the tests check.
+//!
+//! Writes `impacts.csv` (columns `time_s, x_m, y_m, z_m, body_i, body_j, with_support,
+//! dissipated_normal_J, dissipated_friction_J`) in the run folder, rewritten atomically at every
+//! output time and at the end. Events whose energy is below `min_energy` (J) are not logged
+//! (their energy is counted in [`ImpactsObserver::dropped_dissipation`]), to keep the log of a
+//! long rest short; with the default 0 every event is logged.
+
+use std::collections::HashMap;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use talus_core::observer::{Observer, ObserverPlugin, StepView};
+use talus_core::output::write_atomic;
+use talus_core::params::{Domain, ParamSpec};
+use talus_core::{Real, Simulation};
+
+/// Parameter declarations of the `impacts` observer.
+pub const PARAMS: &[ParamSpec] = &[ParamSpec {
+    name: "min_energy",
+    unit: "J",
+    meaning: "events whose pair dissipated less than this since its previous event are not logged",
+    domain: Domain::NON_NEGATIVE,
+    default: Some(0.0),
+}];
+
+/// Header of `impacts.csv`.
+pub const HEADER: &str =
+    "time_s,x_m,y_m,z_m,body_i,body_j,with_support,dissipated_normal_J,dissipated_friction_J\n";
+
+/// Energy a body pair dissipated since its previous logged event (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Pending {
+    normal: Real,
+    friction: Real,
+}
+
+/// The event log of a run.
+#[derive(Debug, Default)]
+pub struct ImpactsObserver {
+    min_energy: Real,
+    path: Option<PathBuf>,
+    csv: String,
+    pending: HashMap<(u32, u32), Pending>,
+    events: u64,
+    logged: Real,
+    dropped: Real,
+}
+
+impl ImpactsObserver {
+    /// An observer that logs events of at least `min_energy` (J).
+    pub fn new(min_energy: Real) -> Self {
+        ImpactsObserver {
+            min_energy,
+            csv: String::from(HEADER),
+            pending: HashMap::with_capacity(1024),
+            ..Default::default()
+        }
+    }
+
+    /// Number of events logged so far.
+    pub fn events(&self) -> u64 {
+        self.events
+    }
+
+    /// Total energy of the logged events (J).
+    pub fn logged_dissipation(&self) -> Real {
+        self.logged
+    }
+
+    /// Energy of the events below `min_energy`, not logged (J).
+    pub fn dropped_dissipation(&self) -> Real {
+        self.dropped
+    }
+
+    /// Energy dissipated by pairs since their last event, not yet logged (J).
+    pub fn pending_dissipation(&self) -> Real {
+        self.pending.values().map(|p| p.normal + p.friction).sum()
+    }
+
+    /// The CSV text so far.
+    pub fn csv(&self) -> &str {
+        &self.csv
+    }
+
+    fn flush(&self) -> std::io::Result<()> {
+        match &self.path {
+            Some(p) => write_atomic(p, self.csv.as_bytes()),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Observer for ImpactsObserver {
+    fn start(&mut self, _sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
+        self.path = Some(out_dir.join("impacts.csv"));
+        self.flush()
+    }
+
+    fn every_step(&self) -> bool {
+        true
+    }
+
+    fn after_step(&mut self, view: &StepView<'_>) {
+        for c in view.sub_contacts() {
+            let key = (c.body_i.min(c.body_j), c.body_i.max(c.body_j));
+            let p = self.pending.entry(key).or_default();
+            p.normal += c.dissipated_normal;
+            p.friction += c.dissipated_friction;
+            if !c.ended {
+                continue;
+            }
+            let done = std::mem::take(p);
+            let total = done.normal + done.friction;
+            if total < self.min_energy {
+                self.dropped += total;
+                continue;
+            }
+            self.events += 1;
+            self.logged += total;
+            let _ = writeln!(
+                self.csv,
+                "{:.6},{:.6e},{:.6e},{:.6e},{},{},{},{:.6e},{:.6e}",
+                view.time,
+                c.point.x,
+                c.point.y,
+                c.point.z,
+                c.body_i,
+                c.body_j,
+                u8::from(c.with_support),
+                done.normal,
+                done.friction
+            );
+        }
+    }
+
+    fn sample(&mut self, _sim: &Simulation) -> std::io::Result<()> {
+        self.flush()
+    }
+
+    fn finish(&mut self, _sim: &Simulation) -> std::io::Result<()> {
+        self.flush()
+    }
+}
+
+talus_core::inventory::submit! {
+    ObserverPlugin {
+        name: "impacts",
+        summary: "event log: every sub-contact that ends, with time, point, body pair, support flag \
+                  and the energy its pair dissipated since the pair's previous event -> impacts.csv",
+        params: PARAMS,
+        build: |p| Ok(Box::new(ImpactsObserver::new(p.get("min_energy")))),
+    }
+}
+
+/// Call once from the aggregator so that the linker keeps this crate's registration.
+pub fn link() {}
