@@ -44,6 +44,12 @@ enum Command {
     },
     /// List the registered contact laws and observers with their parameters.
     Plugins,
+    /// Measure a run folder (deposit, front, energy, dissipation by slice) against the paper;
+    /// writes deposit.json, the figures, report.md and report.html into it.
+    Report {
+        /// Run folder (as written by `talus run`, with the frames observer at least).
+        run_dir: PathBuf,
+    },
     /// Time steps of a prepared pour of bricks flowing on a 45 deg board; prints one JSON object.
     Bench {
         /// Number of bricks.
@@ -93,6 +99,36 @@ fn main() -> ExitCode {
         Command::Plugins => {
             print!("{}", plugins_text());
             ExitCode::SUCCESS
+        }
+        Command::Report { run_dir } => report(&run_dir),
+    }
+}
+
+fn report(run_dir: &Path) -> ExitCode {
+    match talus_report::report(run_dir) {
+        Ok(s) => {
+            let d = &s.deposit;
+            println!(
+                "{}: L = {:.1} cm, R = {:.1} cm, W = {:.1} cm, H = {:.1} cm, X_CM = {:.1} cm, \
+                 phi_CM = {:.2} deg, phi_ap = {:.2} deg ({} bricks kept, {} excluded); targets {}",
+                run_dir.display(),
+                d.l_cm,
+                d.r_cm,
+                d.w_cm,
+                d.h_cm,
+                d.x_cm_cm,
+                d.phi_cm_deg,
+                d.phi_ap_deg,
+                d.bricks_kept,
+                d.bricks_excluded,
+                if s.targets_met { "met" } else { "missed" }
+            );
+            println!("{}", run_dir.join("report.html").display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
         }
     }
 }

@@ -122,8 +122,11 @@ pub(crate) struct Solver {
     pub step_origin: u64,
     /// Earliest removal time of a support still in the world (s).
     pub next_removal: Option<Real>,
-    /// The thread pool every parallel loop of the solver runs in.
-    pub pool: std::sync::Arc<rayon::ThreadPool>,
+    /// The thread pool every parallel loop of the solver runs in, started at the first step
+    /// (so that building many small simulations costs no threads) unless set before.
+    pub pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// Threads asked for (0: one per core).
+    pub threads: usize,
 }
 
 impl Solver {
@@ -191,7 +194,8 @@ impl Simulation {
                 rebuilds: 0,
                 times: PhaseTimes::default(),
                 next_removal: None,
-                pool: std::sync::Arc::new(make_pool(0)?),
+                pool: None,
+                threads: 0,
             },
         })
     }
@@ -321,13 +325,18 @@ impl Simulation {
 
     /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
-        self.solver.pool = std::sync::Arc::new(make_pool(threads)?);
+        self.solver.pool = Some(std::sync::Arc::new(make_pool(threads)?));
+        self.solver.threads = threads;
         Ok(())
     }
 
     /// Number of threads the solver runs on.
     pub fn threads(&self) -> usize {
-        self.solver.pool.current_num_threads()
+        match &self.solver.pool {
+            Some(p) => p.current_num_threads(),
+            None if self.solver.threads > 0 => self.solver.threads,
+            None => rayon::current_num_threads(),
+        }
     }
 
     /// The ECS world (read).
@@ -476,7 +485,14 @@ impl Simulation {
     pub fn advance(&mut self, steps: u64, observers: &mut [Box<dyn Observer>]) {
         // Inside the pool, the many small parallel loops of a step do not pay for waking a
         // worker from outside each time.
-        let pool = self.solver.pool.clone();
+        let pool = match &self.solver.pool {
+            Some(p) => p.clone(),
+            None => {
+                let p = std::sync::Arc::new(make_pool(self.solver.threads).expect("the solver's thread pool starts"));
+                self.solver.pool = Some(p.clone());
+                p
+            }
+        };
         pool.install(|| self.advance_in_pool(steps, observers));
     }
 

@@ -9,6 +9,9 @@ pub fn link() {
     talus_law_spring_dashpot::link();
     talus_law_hertz_mindlin::link();
     talus_obs_energy::link();
+    talus_obs_frames::link();
+    talus_obs_slices::link();
+    talus_obs_front::link();
     talus_obs_vtk::link();
     talus_obs_fields::link();
     talus_obs_impacts::link();
