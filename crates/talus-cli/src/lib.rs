@@ -2,4 +2,6 @@
 //! runs in-process. The binary is `main.rs`.
 
 pub mod bench;
+pub mod ronedit;
 pub mod run;
+pub mod sweep;

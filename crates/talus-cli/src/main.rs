@@ -44,6 +44,26 @@ enum Command {
     },
     /// List the registered contact laws and observers with their parameters.
     Plugins,
+    /// Run the variants of a sweep file side by side and compare them (docs/sweeps.md).
+    Sweep {
+        /// Sweep file (RON).
+        sweep: PathBuf,
+        /// Output folder (default: runs/sweeps/<sweep name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Only write one standalone scenario per run into this folder (for a cluster).
+        #[arg(long)]
+        emit: Option<PathBuf>,
+        /// Do not run: compare the run folders already in the output folder.
+        #[arg(long)]
+        collect: bool,
+        /// Concurrent runs (default: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Prepare the packings again even if the sweep folder holds them.
+        #[arg(long)]
+        fresh: bool,
+    },
     /// Measure a run folder (deposit, front, energy, dissipation by slice) against the paper;
     /// writes deposit.json, the figures, report.md and report.html into it.
     Report {
@@ -90,6 +110,18 @@ fn main() -> ExitCode {
             let opts = talus::bench::BenchOptions { bodies, steps, threads, cache, pair_margin, subcontact_margin };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Command::Sweep { sweep, out, emit, collect, jobs, fresh } => {
+            match talus::sweep::sweep(&sweep, &talus::sweep::SweepOptions { out, emit, collect, jobs, fresh }) {
+                Ok(dir) => {
+                    println!("{}", dir.display());
+                    ExitCode::SUCCESS
+                }
                 Err(e) => {
                     eprintln!("error: {e}");
                     ExitCode::from(2)

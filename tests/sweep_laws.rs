@@ -1,0 +1,133 @@
+//! End to end: the shipped sweep `scenarios/sweeps/laws-quick.ron` (four contact laws, two pours
+//! each, 100 bricks) runs, shares one preparation per seed, and writes a consistent comparison.
+//! Run in release: `cargo test --release --test sweep_laws -- --nocapture` (prints the table).
+
+use std::path::{Path, PathBuf};
+use talus::sweep::{sweep, SweepOptions};
+
+#[test]
+fn laws_quick_sweep_runs_end_to_end() {
+    talus_plugins::link();
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps/laws-quick.ron");
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-laws-quick");
+    let _ = std::fs::remove_dir_all(&out);
+    let t0 = std::time::Instant::now();
+    let opts = SweepOptions {
+        out: Some(out.clone()),
+        fresh: true,
+        ..Default::default()
+    };
+    sweep(&file, &opts).expect("the sweep runs");
+    println!("sweep wall time: {:.1} s", t0.elapsed().as_secs_f64());
+
+    // One prepared packing per seed, copied unchanged into every run of that seed.
+    let mut packings: Vec<_> = std::fs::read_dir(out.join("prepared"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    packings.sort();
+    assert_eq!(packings, ["seed-2009.json", "seed-7.json"]);
+    let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    for law in [
+        "bilinear",
+        "walton-braun",
+        "spring-dashpot",
+        "hertz-mindlin",
+    ] {
+        for seed in [2009, 7] {
+            assert_eq!(
+                read(out.join(format!("{law}-s{seed}/prepared.json"))),
+                read(out.join(format!("prepared/seed-{seed}.json")))
+            );
+        }
+    }
+    assert_ne!(
+        read(out.join("prepared/seed-2009.json")),
+        read(out.join("prepared/seed-7.json"))
+    );
+
+    let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    println!("{csv}\n{md}");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 8);
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        // The shares of the four pair/mechanism columns sum to 100 %.
+        let shares: f64 = header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.starts_with("share_"))
+            .map(|(i, _)| r[i].parse::<f64>().unwrap())
+            .sum();
+        assert!(
+            (shares - 100.0).abs() < 1e-2,
+            "{}: shares sum to {shares}",
+            r[0]
+        );
+        let dissipated: f64 = r[col("dissipated_J")].parse().unwrap();
+        assert!(dissipated > 0.0, "{}", r[0]);
+        // Energy closes in every run.
+        let err: f64 = r[col("energy_balance_error")].parse().unwrap();
+        assert!(err < 1e-3, "{}: balance error {err}", r[0]);
+        // Deposit metrics from talus-report: finite, the spread W positive and of the box's
+        // order (the box is 0.4 m wide), the mass still on the 45 deg slope at 0.15 s.
+        let w: f64 = r[col("W_cm")].parse().unwrap();
+        let x_cm: f64 = r[col("X_CM_cm")].parse().unwrap();
+        assert!(w > 20.0 && w < 80.0, "{}: W = {w} cm", r[0]);
+        assert!(x_cm < 0.0, "{}: X_CM = {x_cm} cm", r[0]);
+    }
+    // Same law, different seeds: different runs (the packings differ).
+    assert_ne!(rows[0][col("dissipated_J")], rows[1][col("dissipated_J")]);
+    for law in [
+        "bilinear",
+        "walton-braun",
+        "spring-dashpot",
+        "hertz-mindlin",
+    ] {
+        assert!(
+            md.contains(&format!("| {law} | 2 |")),
+            "{law} missing from comparison.md"
+        );
+    }
+    for png in [
+        "comparison-deposit.png",
+        "comparison-angles.png",
+        "comparison-dissipation.png",
+        "comparison-spread.png",
+    ] {
+        let bytes = read(out.join(png));
+        assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 2000, "{png}");
+    }
+
+    // --emit: one standalone scenario per run, each valid, and the list for a job array.
+    let emit = out.join("emitted");
+    sweep(
+        &file,
+        &SweepOptions {
+            emit: Some(emit.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let list = std::fs::read_to_string(emit.join("runs.txt")).unwrap();
+    assert_eq!(list.lines().count(), 8);
+    for name in list.lines() {
+        let loaded = talus_scenario::load(&emit.join(format!("{name}.ron"))).unwrap();
+        loaded.build().unwrap();
+    }
+    let hm = std::fs::read_to_string(emit.join("hertz-mindlin-s7.ron")).unwrap();
+    assert!(
+        hm.contains("law: \"hertz-mindlin\"")
+            && hm.contains("random_orientation_seed: 7")
+            && !hm.contains("law: \"bilinear\", params: (kn: 1e5, en2: 0.53")
+    );
+}
