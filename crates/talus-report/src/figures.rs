@@ -379,7 +379,11 @@ pub fn slices(path: &Path, rows: &[Slice]) -> io::Result<()> {
     let digits = if width >= 0.1 - 1e-9 { 1 } else { 2 };
     let categories: Vec<String> = inner
         .iter()
-        .map(|r| format!("{:.*}", digits, r.x_min))
+        .map(|r| {
+            // An edge computed as -1.6 + 16 x 0.1 is -1e-16: label it 0.
+            let x = if r.x_min.abs() < 1e-9 { 0.0 } else { r.x_min };
+            format!("{x:.digits$}")
+        })
         .collect();
     let names = [
         "brick-support friction",

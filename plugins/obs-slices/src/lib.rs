@@ -132,10 +132,15 @@ impl SliceTable {
             x_max: self.x_min,
             energy: self.below,
         }];
+        // Slice edges rounded to the nanometre, so that -1.6 + 16 x 0.1 reads 0.
+        let edge = |k: usize| {
+            let x = ((self.x_min + k as Real * self.width) * 1e9).round() / 1e9;
+            x.min(self.x_max) + 0.0
+        };
         for (k, e) in self.bins.iter().enumerate() {
             v.push(Slice {
-                x_min: self.x_min + k as Real * self.width,
-                x_max: (self.x_min + (k + 1) as Real * self.width).min(self.x_max),
+                x_min: edge(k),
+                x_max: edge(k + 1),
                 energy: *e,
             });
         }
@@ -326,8 +331,9 @@ mod tests {
         t.add(1.2, false, 0.0, 0.25); // at x_max: above
         let rows = t.rows();
         assert_eq!(rows[1].energy, [2.0, 0.0, 0.0, 1.0]);
-        let s = rows.iter().find(|r| r.x_min.abs() < 1e-9).unwrap();
-        assert!((s.x_max - 0.1).abs() < 1e-9);
+        let s = rows.iter().find(|r| r.x_min == 0.0).unwrap();
+        assert_eq!(s.x_max, 0.1);
+        assert!(t.to_csv().contains("\n0,0.1,"), "edges read as written");
         assert_eq!(s.energy, [0.0, 4.0, 3.0, 0.0]);
         assert_eq!(rows[0].energy, [0.0, 0.0, 0.0, 0.5]);
         assert_eq!(rows.last().unwrap().energy, [0.0, 0.25, 0.0, 0.0]);
