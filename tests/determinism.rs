@@ -2,31 +2,16 @@
 //! bit-identical to the uninterrupted one.
 
 mod common;
-use talus_core::{ContactForce, Inertia, Pose, Simulation, Velocity};
+use talus_core::Simulation;
 
-/// Every free body's pose, velocity and contact force, as raw bits.
-fn state_bits(sim: &Simulation) -> Vec<u64> {
-    let mut q = sim
-        .world()
-        .query::<(&Pose, &Velocity, &ContactForce, &Inertia)>();
+/// Every body's pose, velocity and contact force, as raw bits, in the solver's order (a world
+/// query's order depends on the spawn history; the snapshot's does not).
+fn state_bits(sim: &mut Simulation) -> Vec<u64> {
+    let snap = sim.snapshot();
     let mut bits = Vec::new();
-    for (p, v, f, _) in q.iter() {
-        let q = p.orientation.quaternion();
-        for x in p
-            .position
-            .iter()
-            .chain(v.linear.iter())
-            .chain(v.angular.iter())
-        {
-            bits.push(x.to_bits());
-        }
-        for x in [q.w, q.i, q.j, q.k]
-            .iter()
-            .chain(f.force.iter())
-            .chain(f.torque.iter())
-        {
-            bits.push(x.to_bits());
-        }
+    for b in &snap.bodies {
+        let all = b.position.iter().chain(&b.orientation).chain(&b.velocity).chain(&b.angular_velocity);
+        bits.extend(all.chain(&b.force).chain(&b.torque).map(|x| x.to_bits()));
     }
     bits
 }
@@ -47,7 +32,7 @@ fn one_and_two_threads_give_identical_bits() {
             "the heap is in contact: {:?}",
             b.sim.subcontact_counts()
         );
-        (state_bits(&b.sim), b.sim.budget().dissipated().to_bits())
+        (state_bits(&mut b.sim), b.sim.budget().dissipated().to_bits())
     };
     let one = run(1);
     let two = run(2);
@@ -61,7 +46,7 @@ fn one_and_two_threads_give_identical_bits() {
 #[test]
 fn restart_from_checkpoint_is_bit_identical() {
     let mut straight = common::build("heap-50.ron", &[]);
-    straight.sim.advance(7000, &mut []);
+    straight.sim.advance(12_000, &mut []);
     let snap = straight.sim.snapshot();
     // Through the file format, as a user would.
     let dir = std::env::temp_dir().join(format!("talus-restart-{}", std::process::id()));
@@ -84,7 +69,7 @@ fn restart_from_checkpoint_is_bit_identical() {
 
     assert_eq!(straight.sim.time(), restarted.sim.time());
     assert!(
-        state_bits(&straight.sim) == state_bits(&restarted.sim),
+        state_bits(&mut straight.sim) == state_bits(&mut restarted.sim),
         "the restarted run diverged"
     );
     let (a, b) = (straight.sim.budget(), restarted.sim.budget());

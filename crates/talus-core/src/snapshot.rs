@@ -176,8 +176,7 @@ impl Simulation {
                     velocity: a3(&b.vel),
                     angular_velocity: a3(&b.angvel),
                     mass: (!b.support).then_some(b.mass),
-                    inertia: (!b.support)
-                        .then(|| a3(&b.inv_inertia.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 }))),
+                    inertia: world.get::<&Inertia>(e).ok().map(|i| a3(&i.principal)),
                     force: a3(&b.force),
                     torque: a3(&b.torque),
                 }
@@ -260,15 +259,12 @@ impl Simulation {
             self.add_shape(shape);
         }
         for b in &snap.bodies {
-            let pose = Pose {
-                position: v3(&b.position),
-                orientation: Rotation::from_quaternion(nalgebra::Quaternion::new(
-                    b.orientation[0],
-                    b.orientation[1],
-                    b.orientation[2],
-                    b.orientation[3],
-                )),
-            };
+            let q = nalgebra::Quaternion::new(b.orientation[0], b.orientation[1], b.orientation[2], b.orientation[3]);
+            // A unit quaternion is taken as written: renormalising would change its last bits and
+            // the continuation would no longer be bit-identical.
+            let orientation =
+                if (q.norm() - 1.0).abs() < 1e-12 { Rotation::new_unchecked(q) } else { Rotation::from_quaternion(q) };
+            let pose = Pose { position: v3(&b.position), orientation };
             let velocity = Velocity {
                 linear: v3(&b.velocity),
                 angular: v3(&b.angular_velocity),
