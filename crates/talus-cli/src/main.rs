@@ -33,6 +33,10 @@ enum Command {
         /// Prepare the packing again even if the run folder already holds one.
         #[arg(long)]
         fresh: bool,
+        /// Start from this prepared packing (another run's `prepared.json`) at t = 0, with the
+        /// scenario's laws and gate: a variant of the model on the same packing.
+        #[arg(long, conflicts_with = "from")]
+        prepared: Option<PathBuf>,
         /// Solver threads (default: one per core). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
@@ -103,8 +107,9 @@ fn main() -> ExitCode {
             quiet,
             from,
             fresh,
+            prepared,
             threads,
-        } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, threads }),
+        } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, prepared, threads }),
         Command::Check { scenario } => check(&scenario),
         Command::Bench { bodies, steps, threads, cache, pair_margin, subcontact_margin } => {
             let opts = talus::bench::BenchOptions { bodies, steps, threads, cache, pair_margin, subcontact_margin };

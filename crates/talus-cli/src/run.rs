@@ -23,6 +23,9 @@ pub struct RunOptions {
     pub from: Option<PathBuf>,
     /// Prepare again even if the run folder holds a prepared packing.
     pub fresh: bool,
+    /// Use this prepared packing (a `prepared.json` of another run) instead of pouring: the
+    /// run starts from it at t = 0, as after its own preparation.
+    pub prepared: Option<PathBuf>,
     /// Solver threads (0: one per core).
     pub threads: usize,
 }
@@ -135,9 +138,9 @@ fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) ->
         let snap = checkpoint::read(from)?;
         built.sim.restore(&snap).map_err(|e| format!("{}: {e}", from.display()))?;
         eprintln!("talus: restarted from {} at t = {} s", from.display(), snap.time);
-    } else if s.preparation.is_some() {
-        let prepared = out_dir.join("prepared.json");
-        if opts.fresh || !prepared.exists() {
+    } else if s.preparation.is_some() || opts.prepared.is_some() {
+        let prepared = opts.prepared.clone().unwrap_or_else(|| out_dir.join("prepared.json"));
+        if opts.prepared.is_none() && (opts.fresh || !prepared.exists()) {
             let mut prep = loaded.build_preparation().map_err(|e| e.to_string())?;
             prep.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
             let (stats, _, _) = drive_with_bar(&mut prep.sim, &mut [], &prep.plan, out_dir, opts.quiet, "preparing", None)

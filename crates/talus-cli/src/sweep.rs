@@ -374,6 +374,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
                     quiet: true,
                     from: None,
                     fresh: false,
+                    prepared: None,
                     threads,
                 },
             );
