@@ -339,6 +339,7 @@ impl Loaded {
                     random_orientation_seed,
                     max_tilt_deg,
                     orientation,
+                    stagger,
                     velocity,
                     ..
                 } => {
@@ -360,10 +361,11 @@ impl Loaded {
                                 if placed >= max {
                                     break 'sites;
                                 }
+                                let shift = if *stagger && b % 2 == 1 { 0.5 } else { 0.0 };
                                 let offset = Vector::new(
-                                    a as Real * spacing[0],
+                                    (a as Real + shift) * spacing[0],
                                     b as Real * spacing[1],
-                                    c as Real * spacing[2],
+                                    (c as Real + shift) * spacing[2],
                                 );
                                 let random = match (rng.as_mut(), max_tilt_deg) {
                                     (Some(g), None) => g.rotation(),

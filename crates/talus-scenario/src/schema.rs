@@ -224,6 +224,11 @@ pub enum BodiesDef {
         /// a pour), then a tilt about a random perpendicular axis by at most this angle (deg).
         #[serde(default)]
         max_tilt_deg: Option<f64>,
+        /// Shift every other layer (odd `b`) by half a spacing along the first and third axes,
+        /// so that a poured layer lands across the joints of the one below instead of stacking
+        /// into columns.
+        #[serde(default)]
+        stagger: bool,
         /// Initial velocity of every body (m/s).
         #[serde(default)]
         velocity: Vec3,
