@@ -1,4 +1,5 @@
 //! The `talus` command line, as a library so that the validation suite in `tests/` can drive
 //! runs in-process. The binary is `main.rs`.
 
+pub mod calibrate;
 pub mod run;

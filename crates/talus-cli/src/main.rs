@@ -34,6 +34,10 @@ enum Command {
     },
     /// List the registered contact laws and observers with their parameters.
     Plugins,
+    /// Calibrate contact parameters from filmed single impacts (see docs/calibration.md).
+    Calibrate(talus::calibrate::CalibrateArgs),
+    /// Write a synthetic impact (RON + CSV) from chosen parameters, initial state and noise.
+    SynthImpact(talus::calibrate::SynthArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +54,8 @@ fn main() -> ExitCode {
             print!("{}", plugins_text());
             ExitCode::SUCCESS
         }
+        Command::Calibrate(args) => talus::calibrate::calibrate(&args),
+        Command::SynthImpact(args) => talus::calibrate::synth_impact(&args),
     }
 }
 

@@ -1,0 +1,299 @@
+//! Calibration of contact parameters from single impacts (docs/calibration.md): the shipped
+//! synthetic impacts of scenarios/calibration/, made with Table 1's values and 0.2 mm of tracking
+//! noise, give those values back; bad impact files are refused with one line naming the file and
+//! the line; the result pastes into a scenario's `contacts`.
+
+mod common;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn talus(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("talus runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/calibration")
+        .join(name)
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("talus-calibration-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Table 1 of the paper: (en2, mu, kt/kn) of the brick-support and brick-brick contacts.
+const BRICK_SUPPORT: (f64, f64, f64) = (0.53, 0.46, 0.42);
+const BRICK_BRICK: (f64, f64, f64) = (0.13, 0.86, 0.27);
+
+fn check_recovery(pair: &Value, truth: (f64, f64, f64)) {
+    let opt = &pair["optimum"];
+    let got = |k: &str| opt[k].as_f64().unwrap();
+    let m = &pair["materials"];
+    let (en2, mu, kt) = (got("en2"), got("mu"), got("kt_over_kn"));
+    eprintln!(
+        "{m}: en2 {en2:.4}, mu {mu:.4}, kt/kn {kt:.4}, kn {:.3e}",
+        got("kn")
+    );
+    assert!(
+        (en2 - truth.0).abs() <= 0.03,
+        "{m}: en2 = {en2}, made with {}",
+        truth.0
+    );
+    assert!(
+        (mu - truth.1).abs() <= 0.03,
+        "{m}: mu = {mu}, made with {}",
+        truth.1
+    );
+    assert!(
+        (kt - truth.2).abs() <= 0.05,
+        "{m}: kt/kn = {kt}, made with {}",
+        truth.2
+    );
+    // The residual is that of the tracking noise, amplified by the impact: 0.2 mm per
+    // coordinate is 0.35 mm in 3D; above 1 mm the optimum would be a wrong one.
+    let rms = pair["rms_mm"].as_f64().unwrap();
+    assert!(rms > 0.3 && rms < 1.0, "{m}: residual {rms} mm");
+    // The data constrain en2, mu and kt/kn sharply: each profile rises far above the noise.
+    for p in pair["profiles"].as_array().unwrap() {
+        let name = p["param"].as_str().unwrap();
+        if name != "kn" {
+            assert_eq!(p["flat"], Value::Bool(false), "{m}: {name} flat");
+            assert!(p["rise"].as_f64().unwrap() > 1.0, "{m}: {name}");
+        }
+    }
+    assert!(pair["stratified"]["rms_mm"].as_array().unwrap().len() >= 3);
+}
+
+/// The CI check: all six shipped impacts, both pairs, with the default search and fewer profile
+/// points and map cells than the defaults (about 45 s of CPU in release mode).
+#[test]
+fn shipped_impacts_give_table_1_back() {
+    let out = temp_dir("recovery");
+    let files: Vec<String> = [
+        "support-1",
+        "support-2",
+        "support-3",
+        "support-4",
+        "brick-1",
+        "brick-2",
+    ]
+    .iter()
+    .map(|n| shipped(&format!("{n}.ron")).display().to_string())
+    .collect();
+    let mut args: Vec<&str> = vec!["calibrate"];
+    args.extend(files.iter().map(String::as_str));
+    let out_s = out.display().to_string();
+    args.extend([
+        "--out",
+        &out_s,
+        "--profile-points",
+        "5",
+        "--map-points",
+        "3",
+        "--quiet",
+    ]);
+    let t0 = std::time::Instant::now();
+    let (code, stdout, stderr) = talus(&args);
+    assert_eq!(code, 0, "{stderr}");
+    eprintln!(
+        "{stdout}calibration of the six impacts: {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("calibration.json")).unwrap())
+            .unwrap();
+    let pairs = report["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 2);
+    for pair in pairs {
+        let truth = if pair["materials"][1] == "forex" {
+            BRICK_SUPPORT
+        } else {
+            BRICK_BRICK
+        };
+        check_recovery(pair, truth);
+        for f in pair["map_files"].as_array().unwrap() {
+            let png = std::fs::read(out.join(f.as_str().unwrap())).unwrap();
+            assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        }
+    }
+    // The printed entries paste into a scenario's `contacts` and build.
+    let contacts = std::fs::read_to_string(out.join("contacts.ron")).unwrap();
+    let entries: Vec<&str> = contacts.lines().filter(|l| l.starts_with('(')).collect();
+    assert_eq!(entries.len(), 2);
+    let text = std::fs::read_to_string(common::scenario_path("heap-50.ron")).unwrap();
+    let start = text.find("    contacts: [\n").unwrap() + "    contacts: [\n".len();
+    let end = start + text[start..].find("    ],\n").unwrap();
+    let pasted = format!(
+        "{}{}\n{}",
+        &text[..start],
+        entries
+            .iter()
+            .map(|e| format!("        {e}"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        &text[end..]
+    );
+    talus_plugins::link();
+    let loaded = talus_scenario::parse(&pasted, Path::new("pasted.ron")).expect("parses");
+    loaded.build().expect("builds");
+}
+
+/// Copies support-1 (RON and CSV) into a temporary folder with edits: `ron` and `csv` map the
+/// original texts to the edited ones.
+fn edited(
+    tag: &str,
+    ron: impl Fn(&str) -> String,
+    csv: impl Fn(&str) -> String,
+) -> (PathBuf, PathBuf) {
+    let d = temp_dir(tag);
+    let r = std::fs::read_to_string(shipped("support-1.ron")).unwrap();
+    let c = std::fs::read_to_string(shipped("support-1.csv")).unwrap();
+    let (rp, cp) = (d.join("support-1.ron"), d.join("support-1.csv"));
+    std::fs::write(&rp, ron(&r)).unwrap();
+    std::fs::write(&cp, csv(&c)).unwrap();
+    (rp, cp)
+}
+
+/// `talus calibrate` on one edited impact: exit code 2 and one line that names the file and
+/// line and says `what`.
+fn refused(ron_path: &Path, file: &Path, line: usize, what: &str) {
+    let (code, _, err) = talus(&["calibrate", ron_path.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let at = format!("{}:{line}: ", file.display());
+    assert!(err.contains(&at), "expected `{at}` in: {err}");
+    assert!(err.contains(what), "expected `{what}` in: {err}");
+}
+
+fn line_count(text: &str) -> usize {
+    text.lines().count()
+}
+
+/// 1-based line of the first data row whose time is at least `t` (s).
+fn first_row_at(csv: &str, t: f64) -> usize {
+    csv.lines()
+        .position(|l| {
+            l.split(',')
+                .next()
+                .and_then(|x| x.parse::<f64>().ok())
+                .is_some_and(|x| x >= t - 1e-9)
+        })
+        .unwrap()
+        + 1
+}
+
+#[test]
+fn truncated_file_is_refused_at_its_last_line() {
+    // Cut in the middle of a row, as an interrupted copy leaves it.
+    let (r, c) = edited("truncated", str::to_string, |c| {
+        let keep = c.len() / 2;
+        let cut = c[..keep].rfind(',').unwrap();
+        c[..cut].to_string()
+    });
+    let n = line_count(&std::fs::read_to_string(&c).unwrap());
+    refused(&r, &c, n, "truncated");
+    // Cut at a row's end, half a window after the contact: the window cannot be filled.
+    let (r, c) = edited("short", str::to_string, |c| {
+        let n = first_row_at(c, 0.06);
+        c.lines().take(n - 1).collect::<Vec<_>>().join("\n") + "\n"
+    });
+    let n = line_count(&std::fs::read_to_string(&c).unwrap());
+    refused(&r, &c, n, "the data end at");
+}
+
+#[test]
+fn point_id_that_is_not_a_vertex_is_refused() {
+    let (r, c) = edited("id", str::to_string, |c| c.replacen(",3,", ",9,", 1));
+    let text = std::fs::read_to_string(&c).unwrap();
+    let line = text.lines().position(|l| l.contains(",9,")).unwrap() + 1;
+    refused(
+        &r,
+        &c,
+        line,
+        "point id 9 is not one of the tracked vertices",
+    );
+    let (r, _) = edited(
+        "vertex",
+        |r| r.replace("vertex: 5)", "vertex: 11)"),
+        str::to_string,
+    );
+    let text = std::fs::read_to_string(&r).unwrap();
+    let line = text.lines().position(|l| l.contains("vertex: 11")).unwrap() + 1;
+    refused(&r, &r, line, "vertex 11 is not a vertex of the shape");
+}
+
+#[test]
+fn frame_rate_that_does_not_match_the_times_is_refused() {
+    // 1200 frames/s declared for a 1000 frames/s film: the second frame is off the grid.
+    let (r, c) = edited(
+        "fps",
+        |r| r.replace("frame_rate: 1000.0", "frame_rate: 1200.0"),
+        str::to_string,
+    );
+    let line = first_row_at(&std::fs::read_to_string(&c).unwrap(), 0.001);
+    refused(&r, &c, line, "does not match the times");
+    // 2000 frames/s declared: every time is on the grid, but no two frames are consecutive.
+    let (r, _) = edited(
+        "fps2",
+        |r| r.replace("frame_rate: 1000.0", "frame_rate: 2000.0"),
+        str::to_string,
+    );
+    let line = std::fs::read_to_string(&r)
+        .unwrap()
+        .lines()
+        .position(|l| l.contains("frame_rate"))
+        .unwrap()
+        + 1;
+    refused(&r, &r, line, "does not match the times");
+}
+
+#[test]
+fn impact_without_a_frame_before_contact_is_refused() {
+    // The film starts after the brick has touched the board (contact near 0.0385 s).
+    let (r, c) = edited("late", str::to_string, |c| {
+        let from = first_row_at(c, 0.039);
+        let head: Vec<&str> = c.lines().take_while(|l| !l.starts_with("0.")).collect();
+        let rows: Vec<&str> = c.lines().skip(from - 1).collect();
+        head.join("\n") + "\n" + &rows.join("\n") + "\n"
+    });
+    let first = first_row_at(&std::fs::read_to_string(&c).unwrap(), 0.0);
+    refused(&r, &c, first, "no frame before contact");
+}
+
+/// `talus synth-impact` makes the shipped files again from their specifications, to the last
+/// digit written.
+#[test]
+fn synthetic_impacts_are_reproducible() {
+    let out = temp_dir("synth");
+    for name in ["support-1", "brick-1"] {
+        let spec = shipped(&format!("specs/{name}.ron"));
+        let stem = out.join(name);
+        let (code, _, err) = talus(&[
+            "synth-impact",
+            spec.to_str().unwrap(),
+            "--out",
+            stem.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let made = std::fs::read_to_string(stem.with_extension("csv")).unwrap();
+        let kept = std::fs::read_to_string(shipped(&format!("{name}.csv"))).unwrap();
+        let rows = |t: &str| -> Vec<String> {
+            t.lines()
+                .filter(|l| !l.starts_with('#'))
+                .map(str::to_string)
+                .collect()
+        };
+        assert_eq!(rows(&made), rows(&kept), "{name}");
+    }
+}
