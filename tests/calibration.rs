@@ -297,3 +297,44 @@ fn synthetic_impacts_are_reproducible() {
         assert_eq!(rows(&made), rows(&kept), "{name}");
     }
 }
+
+/// The time shift is a nuisance the search may use, not a bias: on noise-free data made with
+/// the true law it stays at zero and the error vanishes with or without it.
+#[test]
+fn time_shift_finds_zero_on_exact_data() {
+    use talus_calibration::fit::{case_error, prepare, DEFAULT_WINDOW};
+    use talus_calibration::model::LawChoice;
+    use talus_calibration::synth::{synthesise, SynthOverrides};
+    talus_plugins::link();
+    let out = temp_dir("shift").join("exact");
+    let o = SynthOverrides {
+        noise: Some(0.0),
+        ..SynthOverrides::default()
+    };
+    let w = synthesise(&shipped("specs/support-1.ron"), &out, &o).unwrap();
+    let impact = talus_calibration::format::load_impact(&w.ron).unwrap();
+    let case = prepare(impact, DEFAULT_WINDOW).unwrap();
+    let law = LawChoice {
+        name: "bilinear".into(),
+        params: [
+            ("kn", 1e5),
+            ("en2", 0.53),
+            ("kt_over_kn", 0.42),
+            ("mu", 0.46),
+        ]
+        .map(|(k, v)| (k.to_string(), v))
+        .into(),
+    };
+    let (e0, d0) = case_error(&case, &law, 0.0).unwrap();
+    let (e1, d1) = case_error(&case, &law, 0.002).unwrap();
+    let rms = |e: f64| (e / case.observations as f64).sqrt();
+    // 1e-7 m: the CSV's last digit.
+    assert!(rms(e0) < 2e-7 && rms(e1) <= rms(e0) + 1e-12, "{e0} {e1}");
+    assert_eq!(d0, 0.0);
+    assert!(d1.abs() < 2e-6, "shift {d1} s");
+    // A wrong law is not rescued by the shift.
+    let mut wrong = law.clone();
+    wrong.params.insert("en2".into(), 0.4);
+    let (e2, _) = case_error(&case, &wrong, 0.002).unwrap();
+    assert!(rms(e2) > 1e-3, "{}", rms(e2));
+}

@@ -1,15 +1,17 @@
 //! The free flight before contact: the initial state of an impact from the frames before the
 //! block touches the support.
 //!
-//! 1. A rigid pose per frame (Kabsch) from the tracked points; the first frame whose pose
-//!    touches the support (gap <= 0) ends the candidate free frames.
+//! 1. A rigid pose per frame (Kabsch) from the tracked points. The candidate free frames end at
+//!    the first frame whose pose touches the support (gap <= 0) or, since a contact lasts about
+//!    a millisecond and may fall between two frames, at the closest approach before a clear
+//!    rebound (the gap grows again by more than 2 mm).
 //! 2. A least-squares fit of the free-flight model to every tracked point of those frames:
 //!    ballistic translation `x(t) = x0 + v0 (t - t0) + g (t - t0)^2 / 2` and torque-free rotation
 //!    (Euler's equations with the block's principal inertia, angular momentum conserved), twelve
 //!    unknowns (position, velocity, orientation, angular velocity at the reference time `t0`, the
 //!    time of the last free frame), solved by Levenberg-Marquardt.
-//! 3. The contact time: where the fitted flight first touches the support. A frame at or after
-//!    it is not free; if the last candidate frame is, it is dropped and the fit redone.
+//! 3. The contact time: where the fitted flight first touches the support. The free frames are
+//!    exactly those before it; if that changes the set, the fit is redone until it settles.
 
 use crate::format::{Frame, Impact};
 use crate::model::State;

@@ -191,8 +191,19 @@ pub fn calibrate(args: &CalibrateArgs) -> ExitCode {
         Ok(o) => o,
         Err(e) => return fail(&e),
     };
-    if let Err(e) = talus_calibration::fit::Space::new(&opts) {
-        return fail(&e);
+    match talus_calibration::fit::Space::new(&opts) {
+        Err(e) => return fail(&e),
+        // The default `kn` is skipped quietly for a law without it; a name given is checked.
+        Ok(space) => {
+            if let Some(n) = opts.stratify.as_ref().filter(|n| n.as_str() != "kn") {
+                if !space.free.iter().any(|a| &a.name == n) {
+                    return fail(&format!(
+                        "--stratify {n}: not a searched parameter of law `{}`",
+                        opts.law
+                    ));
+                }
+            }
+        }
     }
     let quiet = args.quiet;
     let log = move |s: &str| {
@@ -349,6 +360,37 @@ fn summary(r: &PairCalibration, entry: &str, maps: &[String], out: &Path) -> Str
                 sig(p.rise * 100.0, 3),
             );
         }
+    }
+    if let Some(st) = &r.stratified {
+        let min = st.rms_mm.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = st.rms_mm.iter().copied().fold(0.0, f64::max);
+        s += &format!(
+            "  {} with the others re-optimised at each value (RMS mm): {}\n    rises by {}% over \
+             its range: {}\n",
+            st.param,
+            st.values
+                .iter()
+                .zip(&st.rms_mm)
+                .map(|(v, e)| format!("{} {:.3}", sig(*v, 3), e))
+                .collect::<Vec<_>>()
+                .join(", "),
+            sig((max / min - 1.0) * 100.0, 3),
+            if max / min - 1.0 < r.flat_threshold {
+                "flat: the others make up for it"
+            } else {
+                "constrained even when the others adapt"
+            }
+        );
+    }
+    if r.max_time_shift_s > 0.0 {
+        s += &format!(
+            "  time shifts (ms, simulation late if > 0): {}\n",
+            r.impacts
+                .iter()
+                .map(|i| format!("{:.3}", i.time_shift_s * 1e3))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     for m in maps {
         s += &format!("  map: {}\n", out.join(m).display());
