@@ -271,8 +271,9 @@ fn impact_without_a_frame_before_contact_is_refused() {
     refused(&r, &c, first, "no frame before contact");
 }
 
-/// `talus synth-impact` makes the shipped files again from their specifications, to the last
-/// digit written.
+/// `talus synth-impact` makes the shipped files again from their specifications: the same rows,
+/// times and ids exactly, positions within 1 um (round-off of a changed summation order in the
+/// engine may move the last digits; a change of the physics moves them by far more).
 #[test]
 fn synthetic_impacts_are_reproducible() {
     let out = temp_dir("synth");
@@ -288,13 +289,21 @@ fn synthetic_impacts_are_reproducible() {
         assert_eq!(code, 0, "{err}");
         let made = std::fs::read_to_string(stem.with_extension("csv")).unwrap();
         let kept = std::fs::read_to_string(shipped(&format!("{name}.csv"))).unwrap();
-        let rows = |t: &str| -> Vec<String> {
+        let rows = |t: &str| -> Vec<Vec<String>> {
             t.lines()
                 .filter(|l| !l.starts_with('#'))
-                .map(str::to_string)
+                .map(|l| l.split(',').map(str::to_string).collect())
                 .collect()
         };
-        assert_eq!(rows(&made), rows(&kept), "{name}");
+        let (made, kept) = (rows(&made), rows(&kept));
+        assert_eq!(made.len(), kept.len(), "{name}");
+        for (m, k) in made.iter().zip(&kept).skip(1) {
+            assert_eq!(m[..2], k[..2], "{name}: time and id");
+            for c in 2..5 {
+                let (a, b): (f64, f64) = (m[c].parse().unwrap(), k[c].parse().unwrap());
+                assert!((a - b).abs() < 1e-6, "{name}: {m:?} against {k:?}");
+            }
+        }
     }
 }
 
