@@ -174,6 +174,18 @@ pub fn fit_free_flight(impact: &Impact) -> Result<FlightFit, CalibrationError> {
         if free == 0 {
             return Err(no_free_frame(impact, 0.0));
         }
+        if free == frames.len() {
+            return Err(CalibrationError::at(
+                csv,
+                frames[end].line,
+                format!(
+                    "the free flight fitted to the frames before line {} touches the support only \
+                     after the film ends, although the block touches it or rebounds near {} s: \
+                     the tracked points do not follow a free flight",
+                    frames[end].line, frames[end].time
+                ),
+            ));
+        }
         count = free;
     }
     Err(CalibrationError::at(
