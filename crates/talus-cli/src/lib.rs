@@ -2,6 +2,7 @@
 //! runs in-process. The binary is `main.rs`.
 
 pub mod bench;
+pub mod calibrate;
 pub mod ronedit;
 pub mod run;
 pub mod sweep;

@@ -95,6 +95,10 @@ enum Command {
         #[arg(long, default_value_t = 5e-4)]
         subcontact_margin: f64,
     },
+    /// Calibrate contact parameters from filmed single impacts (see docs/calibration.md).
+    Calibrate(talus::calibrate::CalibrateArgs),
+    /// Write a synthetic impact (RON + CSV) from chosen parameters, initial state and noise.
+    SynthImpact(talus::calibrate::SynthArgs),
 }
 
 fn main() -> ExitCode {
@@ -137,6 +141,8 @@ fn main() -> ExitCode {
             print!("{}", plugins_text());
             ExitCode::SUCCESS
         }
+        Command::Calibrate(args) => talus::calibrate::calibrate(&args),
+        Command::SynthImpact(args) => talus::calibrate::synth_impact(&args),
         Command::Report { run_dir } => report(&run_dir),
     }
 }
