@@ -7,8 +7,8 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use talus_core::driver::{run as drive, Progress, RunPlan, RunStats};
-use talus_core::output::write_atomic;
 use talus_core::observer::Observer;
+use talus_core::output::write_atomic;
 use talus_core::{Real, Simulation, SimulationError};
 use talus_scenario::checkpoint;
 
@@ -66,8 +66,15 @@ fn drive_with_bar(
     label: &str,
     checkpoint_every: Option<Real>,
 ) -> Result<(RunStats, f64, f64), SimulationError> {
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
-    bar.set_style(ProgressStyle::with_template("{prefix} {bar:40} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} {bar:40} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     bar.set_prefix(label.to_string());
     let initial = sim.budget();
     let start_total = initial.total();
@@ -77,18 +84,24 @@ fn drive_with_bar(
     let result = drive(sim, observers, plan, out_dir, |sim, p: &Progress| {
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
-                checkpoint::write(&out_dir.join("checkpoint.json"), &sim.snapshot()).map_err(SimulationError::Output)?;
+                checkpoint::write(&out_dir.join("checkpoint.json"), &sim.snapshot())
+                    .map_err(SimulationError::Output)?;
                 next_checkpoint = Some(next + every);
             }
         }
         let b = sim.budget();
         worst = worst.max((b.total() - start_total).abs());
-        drop = drop.max(initial.potential - b.potential).max(b.dissipated());
+        drop = drop
+            .max(initial.potential - b.potential)
+            .max(b.dissipated());
         let frac = ((p.time - start_time) / (p.end_time - start_time)).clamp(0.0, 1.0);
         bar.set_position((frac * 1000.0) as u64);
         let rate = p.steps as f64 / p.wall_s.max(1e-9);
         let left = (p.end_time - p.time) / sim.settings().dt / rate.max(1e-9);
-        bar.set_message(format!("t = {:.3} / {:.3} s, {:.0} steps/s, {:.0} s left", p.time, p.end_time, rate, left));
+        bar.set_message(format!(
+            "t = {:.3} / {:.3} s, {:.0} steps/s, {:.0} s left",
+            p.time, p.end_time, rate, left
+        ));
         Ok(())
     });
     bar.finish_and_clear();
@@ -101,7 +114,10 @@ pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
         Ok(l) => l,
         Err(e) => return fail(&e.to_string()),
     };
-    let out_dir: PathBuf = opts.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
+    let out_dir: PathBuf = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
     if let Err(e) = std::fs::create_dir_all(&out_dir) {
         return fail(&format!("cannot create {}: {e}", out_dir.display()));
     }
@@ -111,22 +127,39 @@ pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     }
 }
 
-fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) -> Result<(), String> {
+fn run_in(
+    loaded: &talus_scenario::Loaded,
+    out_dir: &Path,
+    opts: &RunOptions,
+) -> Result<(), String> {
     let s = &loaded.scenario;
     let mut built = loaded.build().map_err(|e| e.to_string())?;
-    built.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
-    let bricks = built.sim.world().query::<&talus_core::Inertia>().iter().count();
+    built
+        .sim
+        .set_threads(opts.threads)
+        .map_err(|e| e.to_string())?;
+    let bricks = built
+        .sim
+        .world()
+        .query::<&talus_core::Inertia>()
+        .iter()
+        .count();
     if !s.assumptions.is_empty() {
         let text: String = s.assumptions.iter().map(|a| format!("- {a}\n")).collect();
-        write_atomic(&out_dir.join("assumptions.md"), format!("# Assumptions of `{}`\n\n{text}", s.name).as_bytes())
-            .map_err(|e| e.to_string())?;
+        write_atomic(
+            &out_dir.join("assumptions.md"),
+            format!("# Assumptions of `{}`\n\n{text}", s.name).as_bytes(),
+        )
+        .map_err(|e| e.to_string())?;
     }
     eprintln!(
         "talus: {} - {} bricks, dt = {:e} s (critical {}), {} s simulated, {} threads -> {}",
         s.name,
         bricks,
         s.dt,
-        built.critical_dt.map_or("n/a".into(), |c| format!("{c:.2e} s")),
+        built
+            .critical_dt
+            .map_or("n/a".into(), |c| format!("{c:.2e} s")),
         s.duration,
         built.sim.threads(),
         out_dir.display()
@@ -136,15 +169,35 @@ fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) ->
     let mut preparation_wall_s = 0.0;
     if let Some(from) = &opts.from {
         let snap = checkpoint::read(from)?;
-        built.sim.restore(&snap).map_err(|e| format!("{}: {e}", from.display()))?;
-        eprintln!("talus: restarted from {} at t = {} s", from.display(), snap.time);
+        built
+            .sim
+            .restore(&snap)
+            .map_err(|e| format!("{}: {e}", from.display()))?;
+        eprintln!(
+            "talus: restarted from {} at t = {} s",
+            from.display(),
+            snap.time
+        );
     } else if s.preparation.is_some() || opts.prepared.is_some() {
-        let prepared = opts.prepared.clone().unwrap_or_else(|| out_dir.join("prepared.json"));
+        let prepared = opts
+            .prepared
+            .clone()
+            .unwrap_or_else(|| out_dir.join("prepared.json"));
         if opts.prepared.is_none() && (opts.fresh || !prepared.exists()) {
             let mut prep = loaded.build_preparation().map_err(|e| e.to_string())?;
-            prep.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
-            let (stats, _, _) = drive_with_bar(&mut prep.sim, &mut [], &prep.plan, out_dir, opts.quiet, "preparing", None)
+            prep.sim
+                .set_threads(opts.threads)
                 .map_err(|e| e.to_string())?;
+            let (stats, _, _) = drive_with_bar(
+                &mut prep.sim,
+                &mut [],
+                &prep.plan,
+                out_dir,
+                opts.quiet,
+                "preparing",
+                None,
+            )
+            .map_err(|e| e.to_string())?;
             preparation_wall_s = stats.wall_s;
             let snap = prep.sim.snapshot();
             checkpoint::write(&prepared, &snap)?;
@@ -156,10 +209,16 @@ fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) ->
                 prepared.display()
             );
         } else {
-            eprintln!("talus: reusing the prepared packing {} (--fresh to pour again)", prepared.display());
+            eprintln!(
+                "talus: reusing the prepared packing {} (--fresh to pour again)",
+                prepared.display()
+            );
         }
         let snap = checkpoint::read(&prepared)?;
-        built.sim.restore(&snap).map_err(|e| format!("{}: {e}", prepared.display()))?;
+        built
+            .sim
+            .restore(&snap)
+            .map_err(|e| format!("{}: {e}", prepared.display()))?;
         built.sim.restart_clock();
         // The preparation kept every support; the run removes them as the scenario says.
         for sup in &s.supports {
@@ -200,7 +259,23 @@ fn run_in(loaded: &talus_scenario::Loaded, out_dir: &Path, opts: &RunOptions) ->
     };
     checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    write_atomic(&out_dir.join("summary.json"), json.as_bytes()).map_err(|e| format!("cannot write summary.json: {e}"))?;
+    write_atomic(&out_dir.join("summary.json"), json.as_bytes())
+        .map_err(|e| format!("cannot write summary.json: {e}"))?;
+    // A run with frames gets its report (deposit, figures, comparison with the paper).
+    if out_dir.join("frames").is_dir() {
+        match talus_report::report(out_dir) {
+            Ok(r) => eprintln!(
+                "talus: report {} (L = {:.1} cm, R = {:.1} cm, W = {:.1} cm, phi_CM = {:.1} deg, phi_ap = {:.1} deg)",
+                out_dir.join("report.html").display(),
+                r.deposit.l_cm,
+                r.deposit.r_cm,
+                r.deposit.w_cm,
+                r.deposit.phi_cm_deg,
+                r.deposit.phi_ap_deg
+            ),
+            Err(e) => eprintln!("talus: no report: {e}"),
+        }
+    }
     eprintln!(
         "talus: done, {} steps in {:.1} s ({:.0} steps/s, {:.2e} body-steps/s){}",
         stats.steps,
