@@ -14,7 +14,10 @@ fn quick_baseline_prepares_releases_measures_and_reports() {
         ("limit: 630", "limit: 135"),
         ("duration: 1.5,", "duration: 0.35,"),
         ("        duration: 0.6,", "        duration: 0.15,"),
-        ("(name: \"vtk\", params: (interval: 0.1))", "(name: \"vtk\", params: (interval: 0.2))"),
+        (
+            "(name: \"vtk\", params: (interval: 0.1))",
+            "(name: \"vtk\", params: (interval: 0.2))",
+        ),
     ] {
         assert!(reduced.contains(from), "`{from}` not in the quick scenario");
         reduced = reduced.replacen(from, to, 1);
@@ -25,7 +28,13 @@ fn quick_baseline_prepares_releases_measures_and_reports() {
     std::fs::write(&scenario, reduced).unwrap();
     let out = dir.join("run");
     let status = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
         .status()
         .unwrap();
     assert!(status.success());
@@ -46,19 +55,39 @@ fn quick_baseline_prepares_releases_measures_and_reports() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    assert!(std::fs::read_dir(out.join("vtk")).unwrap().count() >= 2, "VTK files");
-    let pngs = std::fs::read_dir(&out).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png")).count();
+    assert!(
+        std::fs::read_dir(out.join("vtk")).unwrap().count() >= 2,
+        "VTK files"
+    );
+    let pngs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
     assert!(pngs >= 4, "only {pngs} figures");
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["bricks"], 135);
     let err = summary["energy_balance_error"].as_f64().unwrap();
     assert!(err < 1e-3, "energy balance error {err}");
     // The gate was removed: the mass moved down the slope.
-    let deposit: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("deposit.json")).unwrap()).unwrap();
+    let deposit: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("deposit.json")).unwrap()).unwrap();
     let xcm = deposit["X_CM_cm"].as_f64().unwrap();
-    assert!(xcm > -100.0, "centre of mass at X = {xcm} cm: the mass did not flow");
+    assert!(
+        xcm > -100.0,
+        "centre of mass at X = {xcm} cm: the mass did not flow"
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("Table 2") || report.contains("table 2"), "report without Table 2");
+    assert!(
+        report.contains("Table 2") || report.contains("table 2"),
+        "report without Table 2"
+    );
     // The prepared packing is reused by a second run into the same folder.
     let again = Command::new(env!("CARGO_BIN_EXE_talus"))
         .args(["check", scenario.to_str().unwrap()])

@@ -10,7 +10,12 @@ fn state_bits(sim: &mut Simulation) -> Vec<u64> {
     let snap = sim.snapshot();
     let mut bits = Vec::new();
     for b in &snap.bodies {
-        let all = b.position.iter().chain(&b.orientation).chain(&b.velocity).chain(&b.angular_velocity);
+        let all = b
+            .position
+            .iter()
+            .chain(&b.orientation)
+            .chain(&b.velocity)
+            .chain(&b.angular_velocity);
         bits.extend(all.chain(&b.force).chain(&b.torque).map(|x| x.to_bits()));
     }
     bits
@@ -32,7 +37,10 @@ fn one_and_two_threads_give_identical_bits() {
             "the heap is in contact: {:?}",
             b.sim.subcontact_counts()
         );
-        (state_bits(&mut b.sim), b.sim.budget().dissipated().to_bits())
+        (
+            state_bits(&mut b.sim),
+            b.sim.budget().dissipated().to_bits(),
+        )
     };
     let one = run(1);
     let two = run(2);

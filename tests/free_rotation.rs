@@ -37,7 +37,10 @@ fn kinetic_energy_and_angular_momentum_are_conserved() {
     let wb0 = vel.angular.normalize();
     let _ = pose;
     assert!(wb0.dot(&talus_core::Vector::new(1.0, 2.0, 3.0).normalize()) < 0.999);
-    eprintln!("torque-free: drift of L {:.2e}, of E {:.2e}", worst.0, worst.1);
+    eprintln!(
+        "torque-free: drift of L {:.2e}, of E {:.2e}",
+        worst.0, worst.1
+    );
     assert!(worst.0 < 1e-4, "angular momentum drift {}", worst.0);
     assert!(worst.1 < 1e-4, "kinetic energy drift {}", worst.1);
 }

@@ -94,7 +94,11 @@ fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
         sum += speed_along(&b.sim, &Vector::x());
     }
     let v = sum / 50.0;
-    eprintln!("sphere launched: v / v0 = {:.5} (5/7 = {:.5})", v / v0, 5.0 / 7.0);
+    eprintln!(
+        "sphere launched: v / v0 = {:.5} (5/7 = {:.5})",
+        v / v0,
+        5.0 / 7.0
+    );
     let (_, vel, _) = only_body(&b.sim);
     // Rolling: the contact point is at rest, v = omega r (sphere radius 10 mm, contact mid-overlap).
     assert!((vel.angular.z * -0.01 - vel.linear.x).abs() < 0.01 * v0);

@@ -27,17 +27,33 @@ fn lists_hold_every_active_subcontact() {
 fn margins_change_nothing_but_the_cost() {
     let run = |pair: &str, sub: &str| {
         let edit = format!("dt: 1e-5,\n    pair_margin: {pair},\n    subcontact_margin: {sub},");
-        let mut b = common::build("heap-50.ron", &[("dt: 1e-5,", &edit), ("duration: 0.4", "duration: 0.25")]);
+        let mut b = common::build(
+            "heap-50.ron",
+            &[("dt: 1e-5,", &edit), ("duration: 0.4", "duration: 0.25")],
+        );
         b.sim.advance(25_000, &mut []);
         let mut bits = Vec::new();
-        for (p, v) in b.sim.world().query::<(&talus_core::Pose, &talus_core::Velocity)>().iter() {
-            bits.extend(p.position.iter().chain(v.linear.iter()).map(|x| x.to_bits()));
+        for (p, v) in b
+            .sim
+            .world()
+            .query::<(&talus_core::Pose, &talus_core::Velocity)>()
+            .iter()
+        {
+            bits.extend(
+                p.position
+                    .iter()
+                    .chain(v.linear.iter())
+                    .map(|x| x.to_bits()),
+            );
         }
         (bits, b.sim.budget(), b.sim.subcontact_counts().0)
     };
     let (a, ea, ca) = run("5e-3", "5e-4");
     let (b, eb, cb) = run("5e-2", "1e-2");
-    assert!(cb > 3 * ca, "the larger margins list more candidates: {ca} vs {cb}");
+    assert!(
+        cb > 3 * ca,
+        "the larger margins list more candidates: {ca} vs {cb}"
+    );
     assert!(a == b, "bodies differ between the two list margins");
     for (x, y) in ea.dissipation.iter().zip(&eb.dissipation) {
         assert!((x.normal - y.normal).abs() <= 1e-12 * x.normal.abs().max(1e-12));

@@ -97,15 +97,24 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
     std::fs::create_dir_all(&opts.cache).map_err(|e| format!("{}: {e}", opts.cache.display()))?;
     let cached = opts.cache.join(format!("pour-{}.json", opts.bodies));
     if !cached.exists() {
-        eprintln!("talus bench: preparing {} bricks (0.25 s of pour and flow), cached in {}", opts.bodies, cached.display());
+        eprintln!(
+            "talus bench: preparing {} bricks (0.25 s of pour and flow), cached in {}",
+            opts.bodies,
+            cached.display()
+        );
         let mut prep = loaded.build().map_err(|e| e.to_string())?;
-        prep.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+        prep.sim
+            .set_threads(opts.threads)
+            .map_err(|e| e.to_string())?;
         let steps = (prep.plan.duration / prep.sim.settings().dt).round() as u64;
         prep.sim.advance(steps, &mut []);
         checkpoint::write(&cached, &prep.sim.snapshot())?;
     }
     let mut built = loaded.build().map_err(|e| e.to_string())?;
-    built.sim.set_threads(opts.threads).map_err(|e| e.to_string())?;
+    built
+        .sim
+        .set_threads(opts.threads)
+        .map_err(|e| e.to_string())?;
     built.sim.restore(&checkpoint::read(&cached)?)?;
     // One step outside the timing: it lays out the arrays and lists every pair.
     built.sim.advance(1, &mut []);
@@ -117,7 +126,12 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
     let after = built.sim.phase_times();
     let share = |a: std::time::Duration, b: std::time::Duration| (a - b).as_secs_f64() / wall;
     let (cands, active) = built.sim.subcontact_counts();
-    let bodies = built.sim.world().query::<&talus_core::Inertia>().iter().count();
+    let bodies = built
+        .sim
+        .world()
+        .query::<&talus_core::Inertia>()
+        .iter()
+        .count();
     let result = BenchResult {
         bodies,
         steps: opts.steps,
@@ -140,7 +154,10 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         peak_rss_mb: peak_rss_mb(),
         prepared_state: cached.display().to_string(),
     };
-    println!("{}", serde_json::to_string(&result).map_err(|e| e.to_string())?);
+    println!(
+        "{}",
+        serde_json::to_string(&result).map_err(|e| e.to_string())?
+    );
     Ok(())
 }
 
@@ -149,9 +166,11 @@ fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<f64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|k| k.parse::<f64>().ok())
+            })
         })
         .map_or(0.0, |kb| kb / 1024.0)
 }

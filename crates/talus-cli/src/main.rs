@@ -113,10 +113,34 @@ fn main() -> ExitCode {
             fresh,
             prepared,
             threads,
-        } => run::run(&scenario, &run::RunOptions { out, quiet, from, fresh, prepared, threads }),
+        } => run::run(
+            &scenario,
+            &run::RunOptions {
+                out,
+                quiet,
+                from,
+                fresh,
+                prepared,
+                threads,
+            },
+        ),
         Command::Check { scenario } => check(&scenario),
-        Command::Bench { bodies, steps, threads, cache, pair_margin, subcontact_margin } => {
-            let opts = talus::bench::BenchOptions { bodies, steps, threads, cache, pair_margin, subcontact_margin };
+        Command::Bench {
+            bodies,
+            steps,
+            threads,
+            cache,
+            pair_margin,
+            subcontact_margin,
+        } => {
+            let opts = talus::bench::BenchOptions {
+                bodies,
+                steps,
+                threads,
+                cache,
+                pair_margin,
+                subcontact_margin,
+            };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
@@ -125,8 +149,24 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Sweep { sweep, out, emit, collect, jobs, fresh } => {
-            match talus::sweep::sweep(&sweep, &talus::sweep::SweepOptions { out, emit, collect, jobs, fresh }) {
+        Command::Sweep {
+            sweep,
+            out,
+            emit,
+            collect,
+            jobs,
+            fresh,
+        } => {
+            match talus::sweep::sweep(
+                &sweep,
+                &talus::sweep::SweepOptions {
+                    out,
+                    emit,
+                    collect,
+                    jobs,
+                    fresh,
+                },
+            ) {
                 Ok(dir) => {
                     println!("{}", dir.display());
                     ExitCode::SUCCESS

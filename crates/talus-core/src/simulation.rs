@@ -311,7 +311,12 @@ impl Simulation {
             }
         }
         let s = &mut self.solver;
-        s.next_removal = self.world.query::<&Support>().iter().filter_map(|sp| sp.removed_at).reduce(Real::min);
+        s.next_removal = self
+            .world
+            .query::<&Support>()
+            .iter()
+            .filter_map(|sp| sp.removed_at)
+            .reduce(Real::min);
         !found.is_empty()
     }
 
@@ -488,7 +493,9 @@ impl Simulation {
         let pool = match &self.solver.pool {
             Some(p) => p.clone(),
             None => {
-                let p = std::sync::Arc::new(make_pool(self.solver.threads).expect("the solver's thread pool starts"));
+                let p = std::sync::Arc::new(
+                    make_pool(self.solver.threads).expect("the solver's thread pool starts"),
+                );
                 self.solver.pool = Some(p.clone());
                 p
             }

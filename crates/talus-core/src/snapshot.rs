@@ -259,12 +259,23 @@ impl Simulation {
             self.add_shape(shape);
         }
         for b in &snap.bodies {
-            let q = nalgebra::Quaternion::new(b.orientation[0], b.orientation[1], b.orientation[2], b.orientation[3]);
+            let q = nalgebra::Quaternion::new(
+                b.orientation[0],
+                b.orientation[1],
+                b.orientation[2],
+                b.orientation[3],
+            );
             // A unit quaternion is taken as written: renormalising would change its last bits and
             // the continuation would no longer be bit-identical.
-            let orientation =
-                if (q.norm() - 1.0).abs() < 1e-12 { Rotation::new_unchecked(q) } else { Rotation::from_quaternion(q) };
-            let pose = Pose { position: v3(&b.position), orientation };
+            let orientation = if (q.norm() - 1.0).abs() < 1e-12 {
+                Rotation::new_unchecked(q)
+            } else {
+                Rotation::from_quaternion(q)
+            };
+            let pose = Pose {
+                position: v3(&b.position),
+                orientation,
+            };
             let velocity = Velocity {
                 linear: v3(&b.velocity),
                 angular: v3(&b.angular_velocity),

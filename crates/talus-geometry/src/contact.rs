@@ -496,7 +496,8 @@ pub fn candidates(
     }
     // Vertex-face: each near vertex brought once into the other body's frame.
     let face_near = |local: &Vector, s: &PosedShape, f: usize| {
-        face_height(local, s, f).abs() < reach && local_point_face_distance(local, s.shape, f) < reach
+        face_height(local, s, f).abs() < reach
+            && local_point_face_distance(local, s.shape, f) < reach
     };
     for &a in near_vi.iter() {
         let local = sj.to_local(&si.vertices[a as usize]);
@@ -507,7 +508,11 @@ pub fn candidates(
         }
     }
     locals.clear();
-    locals.extend(near_vj.iter().map(|&b| si.to_local(&sj.vertices[b as usize])));
+    locals.extend(
+        near_vj
+            .iter()
+            .map(|&b| si.to_local(&sj.vertices[b as usize])),
+    );
     for f in 0..si.shape.face_count() {
         for (&b, local) in near_vj.iter().zip(locals.iter()) {
             if face_near(local, si, f) {
@@ -518,16 +523,32 @@ pub fn candidates(
 }
 
 /// Distance (m) from `local` (a point in the frame of `shape`) to face `f` (the closed polygon).
-fn local_point_face_distance(local: &Vector, shape: &crate::shape::SpheroPolyhedron, f: usize) -> Real {
+fn local_point_face_distance(
+    local: &Vector,
+    shape: &crate::shape::SpheroPolyhedron,
+    f: usize,
+) -> Real {
     let face = shape.face(f);
     let lv = shape.vertices();
     let off = shape.face_offset(f);
     let en = shape.edge_normals();
-    if face.iter().enumerate().all(|(k, &v)| (local - lv[v as usize]).dot(&en[off + k]) >= 0.0) {
-        return (local - lv[face[0] as usize]).dot(&shape.face_normals()[f]).abs();
+    if face
+        .iter()
+        .enumerate()
+        .all(|(k, &v)| (local - lv[v as usize]).dot(&en[off + k]) >= 0.0)
+    {
+        return (local - lv[face[0] as usize])
+            .dot(&shape.face_normals()[f])
+            .abs();
     }
     (0..face.len())
-        .map(|k| point_segment_distance(local, &lv[face[k] as usize], &lv[face[(k + 1) % face.len()] as usize]))
+        .map(|k| {
+            point_segment_distance(
+                local,
+                &lv[face[k] as usize],
+                &lv[face[(k + 1) % face.len()] as usize],
+            )
+        })
         .fold(Real::INFINITY, Real::min)
 }
 

@@ -136,7 +136,11 @@ impl Loaded {
         let prep = match phase {
             Phase::Run => None,
             Phase::Preparation => Some(s.preparation.as_ref().ok_or_else(|| {
-                self.err("preparation".into(), &[], "the scenario has no `preparation`")
+                self.err(
+                    "preparation".into(),
+                    &[],
+                    "the scenario has no `preparation`",
+                )
             })?),
         };
         let positive = |x: f64| x > 0.0 && x.is_finite();
@@ -344,10 +348,15 @@ impl Loaded {
                     ..
                 } => {
                     let frame = rotation(frame).map_err(|e| self.err(entry.clone(), &at, e))?;
-                    let base = rotation(orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    let base =
+                        rotation(orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
                     if let Some(t) = max_tilt_deg {
                         if !(0.0..=180.0).contains(t) {
-                            return Err(self.err(format!("{entry}.max_tilt_deg"), &at, format!("must be in [0, 180] degrees, got {t}")));
+                            return Err(self.err(
+                                format!("{entry}.max_tilt_deg"),
+                                &at,
+                                format!("must be in [0, 180] degrees, got {t}"),
+                            ));
                         }
                     }
                     let mut rng = random_orientation_seed.map(rng::SplitMix64::new);
@@ -409,13 +418,25 @@ impl Loaded {
         let same = |a: &ContactDef, b: &ContactDef| {
             let key = |c: &ContactDef| {
                 let (x, y) = (c.materials.0.clone(), c.materials.1.clone());
-                if x <= y { (x, y) } else { (y, x) }
+                if x <= y {
+                    (x, y)
+                } else {
+                    (y, x)
+                }
             };
             key(a) == key(b)
         };
         let contacts: Vec<&ContactDef> = match prep {
             None => s.contacts.iter().collect(),
-            Some(p) => p.contacts.iter().chain(s.contacts.iter().filter(|c| !p.contacts.iter().any(|o| same(o, c)))).collect(),
+            Some(p) => p
+                .contacts
+                .iter()
+                .chain(
+                    s.contacts
+                        .iter()
+                        .filter(|c| !p.contacts.iter().any(|o| same(o, c))),
+                )
+                .collect(),
         };
         for (k, c) in contacts.into_iter().enumerate() {
             let entry = format!("contacts[{k}]");

@@ -30,11 +30,15 @@ struct Poly {
 
 impl Poly {
     fn text(&self, title: &str) -> String {
-        let mut s = format!("# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {} double\n", self.points.len());
+        let mut s = format!(
+            "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {} double\n",
+            self.points.len()
+        );
         for p in &self.points {
             let _ = writeln!(s, "{:.9e} {:.9e} {:.9e}", p[0], p[1], p[2]);
         }
-        let (verts, polys): (Vec<&Vec<usize>>, Vec<&Vec<usize>>) = self.cells.iter().partition(|c| c.len() == 1);
+        let (verts, polys): (Vec<&Vec<usize>>, Vec<&Vec<usize>>) =
+            self.cells.iter().partition(|c| c.len() == 1);
         // VTK orders cell data as VERTICES then POLYGONS: keep the scalars in that order.
         let order: Vec<usize> = (0..self.cells.len())
             .filter(|&k| self.cells[k].len() == 1)
@@ -76,7 +80,8 @@ impl Poly {
             }
         }
         for f in 0..shape.face_count() {
-            self.cells.push(shape.face(f).iter().map(|&i| base + i as usize).collect());
+            self.cells
+                .push(shape.face(f).iter().map(|&i| base + i as usize).collect());
         }
         self.cells.len() - before
     }
@@ -86,7 +91,9 @@ impl VtkObserver {
     fn write_bodies(&mut self, sim: &Simulation) -> std::io::Result<()> {
         let mut poly = Poly::default();
         let (mut id, mut speed, mut radius) = (Vec::new(), Vec::new(), Vec::new());
-        let mut q = sim.world().query::<(&Pose, &Velocity, &ShapeRef, &Inertia)>();
+        let mut q = sim
+            .world()
+            .query::<(&Pose, &Velocity, &ShapeRef, &Inertia)>();
         for (k, (pose, vel, shape, _)) in q.iter().enumerate() {
             let s = sim.shape(*shape);
             let n = poly.add_shape(s, pose);
@@ -98,7 +105,10 @@ impl VtkObserver {
         }
         poly.scalars = vec![("id", id), ("speed", speed), ("radius", radius)];
         let name = format!("bodies-{:09}.vtk", sim.steps());
-        write_atomic(&self.dir.join("vtk").join(&name), poly.text("talus bodies").as_bytes())?;
+        write_atomic(
+            &self.dir.join("vtk").join(&name),
+            poly.text("talus bodies").as_bytes(),
+        )?;
         self.series.push((sim.time(), format!("vtk/{name}")));
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in &self.series {
@@ -118,7 +128,10 @@ impl Observer for VtkObserver {
         for (pose, shape, _) in q.iter() {
             poly.add_shape(sim.shape(*shape), pose);
         }
-        write_atomic(&out_dir.join("vtk").join("supports.vtk"), poly.text("talus supports").as_bytes())?;
+        write_atomic(
+            &out_dir.join("vtk").join("supports.vtk"),
+            poly.text("talus supports").as_bytes(),
+        )?;
         self.next = sim.time();
         self.sample(sim)
     }
