@@ -28,6 +28,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use talus_core::{Inertia, Pose, Real, Rotation, Vector};
 use talus_geometry::{MassProperties, SpheroPolyhedron};
+pub use talus_scenario::make_shape;
 use talus_scenario::schema::{Orientation, ShapeDef};
 
 /// A triple of numbers as written in RON, `(x, y, z)`.
@@ -380,31 +381,6 @@ pub fn setup_from_def(def: &ImpactDef, file: &Path, text: &str) -> Result<Setup,
 /// A RON triple as a vector.
 pub fn v3(a: Vec3) -> Vector {
     Vector::new(a[0], a[1], a[2])
-}
-
-/// The sphero-polyhedron of a shape definition.
-pub fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
-    let r = match def {
-        ShapeDef::RoundedBox { size, radius } => SpheroPolyhedron::rounded_box(v3(*size), *radius),
-        ShapeDef::Sphere { radius } => SpheroPolyhedron::sphere(*radius),
-        ShapeDef::Board {
-            length,
-            width,
-            radius,
-        } => SpheroPolyhedron::board(*length, *width, *radius),
-        ShapeDef::Polyhedron {
-            vertices,
-            faces,
-            edges,
-            radius,
-        } => SpheroPolyhedron::new(
-            vertices.iter().map(|v| v3(*v)).collect(),
-            faces,
-            edges,
-            *radius,
-        ),
-    };
-    r.map_err(|e| e.to_string())
 }
 
 /// Frames closer than this fraction of a period to the grid count as on it.

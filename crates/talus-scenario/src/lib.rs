@@ -581,7 +581,8 @@ fn nalgebra_unit(a: Vector) -> talus_core::geometry::math::UnitVector {
     talus_core::geometry::math::UnitVector::new_normalize(a)
 }
 
-fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
+/// The sphero-polyhedron of a shape definition, or why it is not a valid one.
+pub fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
     let r = match def {
         ShapeDef::RoundedBox { size, radius } => SpheroPolyhedron::rounded_box(v3(*size), *radius),
         ShapeDef::Sphere { radius } => SpheroPolyhedron::sphere(*radius),
