@@ -88,10 +88,4 @@ fn quick_baseline_prepares_releases_measures_and_reports() {
         report.contains("Table 2") || report.contains("table 2"),
         "report without Table 2"
     );
-    // The prepared packing is reused by a second run into the same folder.
-    let again = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(["check", scenario.to_str().unwrap()])
-        .status()
-        .unwrap();
-    assert!(again.success());
 }

@@ -30,6 +30,23 @@ pub struct ContactKinematics {
     pub stiffness_share: Real,
 }
 
+impl ContactKinematics {
+    /// A head-on sub-contact along +y, for driving a law by hand in its unit tests: overlap `h`
+    /// (m), normal relative velocity `vn` of body `i` (m/s, negative while approaching),
+    /// dt = 1e-5 s, unit effective mass (kg), 1 mm radii, full stiffness.
+    pub fn head_on(overlap: Real, normal_velocity: Real) -> Self {
+        ContactKinematics {
+            overlap,
+            normal: Vector::y(),
+            relative_velocity: Vector::new(0.0, normal_velocity, 0.0),
+            dt: 1e-5,
+            effective_mass: 1.0,
+            radii: [0.001, 0.001],
+            stiffness_share: 1.0,
+        }
+    }
+}
+
 /// The history of one sub-contact, owned by the solver and handed to its law at every step.
 /// A new identity starts from `ContactState::default()` (zero force, zero previous overlap).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]

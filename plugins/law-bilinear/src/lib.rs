@@ -155,18 +155,9 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
-    use talus_core::Vector;
 
     fn kin(h: Real, vn: Real) -> ContactKinematics {
-        ContactKinematics {
-            overlap: h,
-            normal: Vector::y(),
-            relative_velocity: Vector::new(0.0, vn, 0.0),
-            dt: 1e-5,
-            effective_mass: 1.0,
-            radii: [0.001, 0.001],
-            stiffness_share: 1.0,
-        }
+        ContactKinematics::head_on(h, vn)
     }
 
     /// A load-unload cycle driven by hand: returned / stored work is en2, and the dissipated

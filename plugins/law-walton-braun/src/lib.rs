@@ -170,7 +170,6 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
-    use talus_core::Vector;
 
     const LAW: WaltonBraun = WaltonBraun {
         kn: 1e5,
@@ -182,15 +181,7 @@ mod tests {
     /// Kinematics at overlap `h` with normal relative velocity `vn` (m/s): the tests pass the
     /// velocity that makes the approach `-vn dt` the change of overlap, as in a simulation.
     fn kin(h: Real, vn: Real) -> ContactKinematics {
-        ContactKinematics {
-            overlap: h,
-            normal: Vector::y(),
-            relative_velocity: Vector::new(0.0, vn, 0.0),
-            dt: 1e-5,
-            effective_mass: 1.0,
-            radii: [0.001, 0.001],
-            stiffness_share: 1.0,
-        }
+        ContactKinematics::head_on(h, vn)
     }
 
     /// Load to h_m, unload to zero force: the force stays continuous at the turning point, the

@@ -152,7 +152,6 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
-    use talus_core::Vector;
 
     fn law(e: Real) -> LinearHysteretic {
         LinearHysteretic {
@@ -165,13 +164,8 @@ mod tests {
 
     fn kin(h: Real, approach_speed: Real) -> ContactKinematics {
         ContactKinematics {
-            overlap: h,
-            normal: Vector::y(),
-            relative_velocity: Vector::new(0.0, -approach_speed, 0.0),
-            dt: 1e-5,
             effective_mass: 6e-3,
-            radii: [0.001, 0.001],
-            stiffness_share: 1.0,
+            ..ContactKinematics::head_on(h, -approach_speed)
         }
     }
 
