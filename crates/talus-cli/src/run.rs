@@ -53,6 +53,23 @@ struct Summary {
     /// fraction of the initial potential energy relative to the lowest point reached (J/J).
     energy_balance_error: Option<f64>,
     final_budget: talus_core::EnergyBudget,
+    /// The prepared packing's fill, if the run started from one.
+    packing: Option<PackingSummary>,
+}
+
+/// The fill of the prepared packing (see `talus_core::packing`), under the preparation's gravity.
+#[derive(Serialize)]
+struct PackingSummary {
+    /// Bulk volume under the free surface (l).
+    bulk_l: f64,
+    /// Mean height of the free surface above the floor (m).
+    level_m: f64,
+    /// Solid volume / bulk volume.
+    solid_fraction: f64,
+    /// Solid fraction away from walls, floor and surface.
+    core_solid_fraction: Option<f64>,
+    /// Total mass of the free bodies / bulk volume (kg/m^3).
+    apparent_density: f64,
 }
 
 /// Runs `plan` with a progress bar; tracks the worst energy balance error; writes periodic
@@ -167,6 +184,7 @@ fn run_in(
 
     // The starting state: a checkpoint, a prepared packing, or the scenario's bodies.
     let mut preparation_wall_s = 0.0;
+    let mut packing = None;
     if let Some(from) = &opts.from {
         let snap = checkpoint::read(from)?;
         built
@@ -220,6 +238,12 @@ fn run_in(
             .restore(&snap)
             .map_err(|e| format!("{}: {e}", prepared.display()))?;
         built.sim.restart_clock();
+        let gravity = s
+            .preparation
+            .as_ref()
+            .and_then(|p| p.gravity)
+            .unwrap_or(s.gravity);
+        packing = measure_packing(&built.sim, gravity);
         // The preparation kept every support; the run removes them as the scenario says.
         for sup in &s.supports {
             built.sim.set_removal_time(&sup.name, sup.removed_at);
@@ -256,6 +280,7 @@ fn run_in(
         subcontacts: built.sim.subcontact_counts(),
         energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
+        packing,
     };
     checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -285,6 +310,36 @@ fn run_in(
         if stats.at_rest { ", mass at rest" } else { "" }
     );
     Ok(())
+}
+
+/// Measures and prints the fill of the packing in `sim`, settled under `gravity` (m/s^2).
+fn measure_packing(sim: &Simulation, gravity: [f64; 3]) -> Option<PackingSummary> {
+    let g = talus_core::Vector::from(gravity);
+    let world = sim.world();
+    let mut q = world.query::<(&talus_core::ShapeRef, &talus_core::Inertia)>();
+    let (shape, mass) = q
+        .iter()
+        .fold((None, 0.0), |(_, m), (s, i)| (Some(*s), m + i.mass));
+    let column = 2.0 * sim.shape(shape?).bounding_radius();
+    let fill = talus_core::packing::measure(sim, g, column)?;
+    let p = PackingSummary {
+        bulk_l: fill.bulk_volume * 1e3,
+        level_m: fill.level,
+        solid_fraction: fill.solid_fraction,
+        core_solid_fraction: fill.core_solid_fraction,
+        apparent_density: mass / fill.bulk_volume,
+    };
+    eprintln!(
+        "talus: packing of {} bodies: level {:.3} m, bulk {:.1} l, solid fraction {:.3} (core {}), apparent density {:.0} kg/m3",
+        fill.bodies,
+        p.level_m,
+        p.bulk_l,
+        p.solid_fraction,
+        p.core_solid_fraction
+            .map_or("n/a".into(), |c| format!("{c:.3}")),
+        mass / fill.bulk_volume
+    );
+    Some(p)
 }
 
 fn fail(msg: &str) -> ExitCode {

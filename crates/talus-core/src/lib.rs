@@ -12,6 +12,7 @@ pub mod energy;
 pub mod law;
 pub mod observer;
 pub mod output;
+pub mod packing;
 pub mod params;
 pub mod simulation;
 pub mod snapshot;

@@ -222,7 +222,7 @@ impl Loaded {
 
         let settings = SolverSettings {
             dt: s.dt,
-            gravity: v3(s.gravity),
+            gravity: v3(prep.and_then(|p| p.gravity).unwrap_or(s.gravity)),
             pair_margin: s.pair_margin,
             subcontact_margin: s.subcontact_margin,
         };

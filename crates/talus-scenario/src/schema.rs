@@ -76,6 +76,11 @@ pub struct Preparation {
     /// Laws used while preparing, per material pair; pairs not listed keep the run's law.
     #[serde(default)]
     pub contacts: Vec<ContactDef>,
+    /// Gravity while preparing (m/s^2), if not the run's: a pour "with the box flat" (gravity
+    /// normal to the box floor) settles to a level fill on a slope, as a box filled before
+    /// being tilted would.
+    #[serde(default)]
+    pub gravity: Option<Vec3>,
 }
 
 fn default_gravity() -> Vec3 {
