@@ -64,7 +64,8 @@ enum Command {
         /// Concurrent runs (default: one per core).
         #[arg(long, default_value_t = 0)]
         jobs: usize,
-        /// Prepare the packings again even if the sweep folder holds them.
+        /// Prepare the packings and run every run again, even those the sweep folder holds
+        /// (by default a sweep resumes: finished runs and prepared packings are kept).
         #[arg(long)]
         fresh: bool,
     },

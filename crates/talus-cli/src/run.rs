@@ -4,6 +4,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use talus_core::driver::{run as drive, Progress, RunPlan, RunStats};
@@ -98,6 +99,9 @@ fn drive_with_bar(
     let (mut worst, mut drop): (f64, f64) = (0.0, 0.0);
     let mut next_checkpoint = checkpoint_every.map(|c| sim.time() + c);
     let start_time = sim.time();
+    // Without a terminal (a batch job's log) the bar is invisible: a line a minute instead.
+    let log_lines = !quiet && !std::io::stderr().is_terminal();
+    let mut next_line = 60.0;
     let result = drive(sim, observers, plan, out_dir, |sim, p: &Progress| {
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
@@ -115,10 +119,19 @@ fn drive_with_bar(
         bar.set_position((frac * 1000.0) as u64);
         let rate = p.steps as f64 / p.wall_s.max(1e-9);
         let left = (p.end_time - p.time) / sim.settings().dt / rate.max(1e-9);
-        bar.set_message(format!(
+        let status = format!(
             "t = {:.3} / {:.3} s, {:.0} steps/s, {:.0} s left",
             p.time, p.end_time, rate, left
-        ));
+        );
+        if log_lines && p.wall_s >= next_line {
+            next_line += 60.0;
+            eprintln!(
+                "talus: {label} {status}, kinetic {:.3e} J, balance error {:.1e} J",
+                b.kinetic_total(),
+                (b.total() - start_total).abs()
+            );
+        }
+        bar.set_message(status);
         Ok(())
     });
     bar.finish_and_clear();

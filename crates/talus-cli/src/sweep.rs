@@ -65,7 +65,7 @@ pub struct SweepOptions {
     pub collect: bool,
     /// Concurrent runs (0: one per core, at most the number of runs).
     pub jobs: usize,
-    /// Prepare the packings again even if the sweep folder holds them.
+    /// Prepare the packings and run the runs again even if the sweep folder holds them.
     pub fresh: bool,
 }
 
@@ -325,6 +325,16 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     std::fs::create_dir_all(out.join("prepared")).map_err(|e| format!("{}: {e}", out.display()))?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if !opts.collect {
+        // A sweep resumes: a run whose folder holds a summary is done (`--fresh` runs it again).
+        let done = |r: &RunSpec| !opts.fresh && out.join(&r.name).join("summary.json").is_file();
+        let todo: Vec<RunSpec> = runs.iter().filter(|r| !done(r)).cloned().collect();
+        if todo.len() < runs.len() {
+            eprintln!(
+                "talus sweep: {} of {} runs already done (--fresh to run them again)",
+                runs.len() - todo.len(),
+                runs.len()
+            );
+        }
         let has_prep = talus_scenario::parse(&runs[0].text, path)
             .map_err(|e| e.to_string())?
             .scenario
@@ -332,7 +342,7 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
             .is_some();
         if has_prep {
             let mut packings: Vec<&RunSpec> = Vec::new();
-            for r in &runs {
+            for r in &todo {
                 if !packings.iter().any(|p| p.packing == r.packing) {
                     packings.push(r);
                 }
@@ -350,14 +360,14 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
                 return Err(errors.join("; "));
             }
         }
-        let jobs = if opts.jobs > 0 { opts.jobs } else { cores }.min(runs.len());
+        let jobs = if opts.jobs > 0 { opts.jobs } else { cores }.min(todo.len());
         let threads = (cores / jobs.max(1)).max(1);
         eprintln!(
             "talus sweep: {} runs, {jobs} at a time, {threads} solver thread(s) each -> {}",
-            runs.len(),
+            todo.len(),
             out.display()
         );
-        let errors = parallel(&runs, jobs, |r| {
+        let errors = parallel(&todo, jobs, |r| {
             let dir = out.join(&r.name);
             std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
             let scenario = dir.join("scenario.ron");

@@ -38,7 +38,11 @@ pub struct PackingFill {
 /// m/s^2), with square columns of side `column` (m). `None` without free bodies.
 pub fn measure(sim: &Simulation, gravity: Vector, column: Real) -> Option<PackingFill> {
     let up = -gravity.try_normalize(0.0)?;
-    let helper = if up.x.abs() < 0.9 { Vector::x() } else { Vector::y() };
+    let helper = if up.x.abs() < 0.9 {
+        Vector::x()
+    } else {
+        Vector::y()
+    };
     let e1 = up.cross(&helper).normalize();
     let e2 = up.cross(&e1);
 
@@ -173,11 +177,20 @@ mod tests {
         }
         let fill = measure(&sim, Vector::new(0.0, -9.81, 0.0), 2.0 * r).unwrap();
         let side = 2.0 * r * n as Real;
-        assert!((fill.level - 2.0 * r * layers as Real).abs() < 1e-12, "{fill:?}");
+        assert!(
+            (fill.level - 2.0 * r * layers as Real).abs() < 1e-12,
+            "{fill:?}"
+        );
         assert!((fill.footprint - side * side).abs() < 1e-12);
-        assert!((fill.solid_fraction - std::f64::consts::PI / 6.0).abs() < 2e-3, "{fill:?}");
+        assert!(
+            (fill.solid_fraction - std::f64::consts::PI / 6.0).abs() < 2e-3,
+            "{fill:?}"
+        );
         // The core's bounds cut through layers of centres: within one layer's share.
         let core = fill.core_solid_fraction.unwrap();
-        assert!((core / (std::f64::consts::PI / 6.0) - 1.0).abs() < 0.1, "{core}");
+        assert!(
+            (core / (std::f64::consts::PI / 6.0) - 1.0).abs() < 0.1,
+            "{core}"
+        );
     }
 }
