@@ -188,7 +188,7 @@ pub(crate) fn split_by<T>(
     out
 }
 
-/// One candidate sub-contact with its history.
+/// One sub-contact with its history: active, or ended and still mirrored by an entity.
 #[derive(Clone, Debug)]
 pub(crate) struct Slot {
     pub cand: Candidate,
@@ -235,6 +235,10 @@ pub(crate) struct Pair {
     /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
     pub rel0: Vector,
     pub turned0: [Real; 2],
+    /// The level-2 list: feature pairs within the margin at the last refresh, sorted. Only
+    /// identities, so that the many candidates that never touch cost 12 bytes each.
+    pub cands: Vec<Candidate>,
+    /// The sub-contacts with a history, sorted by candidate: every active one is in `cands`.
     pub slots: Vec<Slot>,
     /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
     pub force: Vector,
@@ -254,6 +258,7 @@ impl Pair {
             stale: true,
             rel0: Vector::zeros(),
             turned0: [0.0; 2],
+            cands: Vec::new(),
             slots: Vec::new(),
             force: Vector::zeros(),
             torque_i: Vector::zeros(),
@@ -305,8 +310,6 @@ pub(crate) struct EvalContext<'a> {
 /// Per-thread buffers of the evaluation.
 #[derive(Default)]
 struct Scratch {
-    cands: Vec<Candidate>,
-    slots: Vec<Slot>,
     geometry: CandidateScratch,
     refreshes: u64,
 }
@@ -547,7 +550,7 @@ impl ContactTable {
 
     /// Number of candidate and of active sub-contacts.
     pub fn counts(&self) -> (usize, usize) {
-        let c = self.pairs.iter().map(|p| p.slots.len()).sum();
+        let c = self.pairs.iter().map(|p| p.cands.len()).sum();
         let a = self.pairs.iter().map(|p| p.active as usize).sum();
         (c, a)
     }
@@ -604,7 +607,7 @@ fn needs_refresh(pair: &Pair, ctx: &EvalContext) -> bool {
     moved >= ctx.margin
 }
 
-/// Lists the pair's candidates anew; histories (and mirrored entities) carry over by merging.
+/// Lists the pair's candidates anew.
 fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
@@ -612,35 +615,16 @@ fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
         &ctx.shapes[bi.shape as usize].shape,
         &ctx.shapes[bj.shape as usize].shape,
     );
-    scratch.cands.clear();
+    // Active sub-contacts are within the margin, hence always among the new candidates; the
+    // histories in `slots` are untouched.
+    pair.cands.clear();
     candidates(
         &ctx.feats.view(i, bi, shi),
         &ctx.feats.view(j, bj, shj),
         ctx.margin,
-        &mut scratch.cands,
+        &mut pair.cands,
         &mut scratch.geometry,
     );
-    // Merge: new candidates, plus old slots that are active or still mirrored (an active one is
-    // always among the new candidates; a mirrored one waits for the next synchronisation).
-    scratch.slots.clear();
-    let mut old = pair.slots.drain(..).peekable();
-    for &c in &scratch.cands {
-        while let Some(o) = old.next_if(|o| o.cand < c) {
-            if o.active || o.entity.is_some() {
-                scratch.slots.push(o);
-            }
-        }
-        match old.next_if(|o| o.cand == c) {
-            Some(o) => scratch.slots.push(o),
-            None => scratch.slots.push(Slot::new(c)),
-        }
-    }
-    for o in old {
-        if o.active || o.entity.is_some() {
-            scratch.slots.push(o);
-        }
-    }
-    std::mem::swap(&mut pair.slots, &mut scratch.slots);
     pair.rel0 = bi.pos - bj.pos;
     pair.turned0 = [bi.turned, bj.turned];
     pair.stale = false;
@@ -729,12 +713,21 @@ fn find_pairs(
     pairs
 }
 
+/// Clears what an inactive history reported for the last step; true if nothing holds it any
+/// more (not active, not just ended, not mirrored), so that it can go.
+#[inline]
+fn quiet(slot: &mut Slot) -> bool {
+    slot.ended = false;
+    slot.dissipated = [0.0; 2];
+    slot.entity.is_none()
+}
+
 /// Evaluates the sub-contacts of one pair; returns the energy dissipated in this step (J):
 /// normal, friction.
 #[inline]
 fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
     let mut dissipated = [0.0; 2];
-    if pair.slots.is_empty() {
+    if pair.cands.is_empty() && pair.slots.is_empty() {
         pair.active = 0;
         pair.force = Vector::zeros();
         pair.torque_i = Vector::zeros();
@@ -765,10 +758,34 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
     };
     let (mut force, mut ti, mut tj) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
     let mut active = 0u16;
-    for slot in pair.slots.iter_mut() {
-        slot.ended = false;
-        match evaluate(&si, &sj, slot.cand) {
+    // Walk the candidates and the (sorted) histories together: `k` is the first history whose
+    // candidate is not below the current one. An active history is always among the candidates
+    // (it is within the margin); should one not be, it is evaluated all the same.
+    let (cands, slots) = (&pair.cands, &mut pair.slots);
+    let (mut a, mut k) = (0, 0);
+    let mut spent = false;
+    loop {
+        let c = match (cands.get(a), slots.get(k)) {
+            (Some(c), h) if h.is_none_or(|h| h.cand >= *c) => {
+                a += 1;
+                *c
+            }
+            (_, Some(h)) if h.active => h.cand,
+            (_, Some(_)) => {
+                spent |= quiet(&mut slots[k]);
+                k += 1;
+                continue;
+            }
+            _ => break, // neither a candidate nor a history left
+        };
+        let has = k < slots.len() && slots[k].cand == c;
+        match evaluate(&si, &sj, c) {
             Some(g) => {
+                if !has {
+                    slots.insert(k, Slot::new(c));
+                }
+                let slot = &mut slots[k];
+                k += 1;
                 let kin = ContactKinematics {
                     overlap: g.overlap,
                     normal: g.normal,
@@ -780,17 +797,22 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
                 };
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.active = true;
+                slot.ended = false;
                 slot.point = g.point;
                 slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
                 force += r.force;
                 ti += (g.point - bi.pos).cross(&r.force);
                 tj -= (g.point - bj.pos).cross(&r.force);
                 active += 1;
+                dissipated[0] += slot.dissipated[0];
+                dissipated[1] += slot.dissipated[1];
             }
-            None if slot.active => {
+            None if has && slots[k].active => {
                 // The identity ended during this step. Its last force acted over the first half of
                 // the step (velocity-Verlet), doing work -1/2 F.v dt on the contact; what it
                 // stored is lost with it.
+                let slot = &mut slots[k];
+                k += 1;
                 let st = &slot.state;
                 let v = rel_vel(&slot.point);
                 let wn = -0.5 * st.normal_force * st.normal.dot(&v) * ctx.dt;
@@ -799,13 +821,18 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
                 slot.state = ContactState::default();
                 slot.active = false;
                 slot.ended = true;
+                dissipated[0] += slot.dissipated[0];
+                dissipated[1] += slot.dissipated[1];
             }
-            None => {
-                slot.dissipated = [0.0; 2];
+            None if has => {
+                spent |= quiet(&mut slots[k]);
+                k += 1;
             }
+            None => {}
         }
-        dissipated[0] += slot.dissipated[0];
-        dissipated[1] += slot.dissipated[1];
+    }
+    if spent {
+        slots.retain(|s| s.active || s.ended || s.entity.is_some());
     }
     pair.force = force;
     pair.torque_i = ti;

@@ -424,6 +424,7 @@ pub fn candidates(
     out: &mut Vec<Candidate>,
     scratch: &mut CandidateScratch,
 ) {
+    let start = out.len();
     let reach = si.shape.radius() + sj.shape.radius() + margin;
     let CandidateScratch {
         near_vi,
@@ -520,6 +521,9 @@ pub fn candidates(
             }
         }
     }
+    // The loops above interleave kinds (vertex-vertex and vertex-edge per vertex...): callers
+    // merge these lists with sorted histories.
+    out[start..].sort_unstable();
 }
 
 /// Distance (m) from `local` (a point in the frame of `shape`) to face `f` (the closed polygon).

@@ -166,3 +166,28 @@ fn convex_area(pts: &[(f64, f64)]) -> f64 {
     }
     area.abs() / 2.0
 }
+
+/// The candidate list comes sorted (the Verlet list merges it with sorted histories): two bricks
+/// turned about skew axes, within a margin wide enough for every kind of feature pair.
+#[test]
+fn candidates_come_sorted_and_unique() {
+    use talus_geometry::contact::{candidates, CandidateScratch};
+    let b = brick();
+    let q1 = Rotation::from_axis_angle(&Vector::x_axis(), 0.4)
+        * Rotation::from_axis_angle(&Vector::y_axis(), 0.3);
+    let q2 = Rotation::from_axis_angle(&Vector::z_axis(), 0.9)
+        * Rotation::from_axis_angle(&Vector::x_axis(), -0.7);
+    let lower = PosedBuffers::new(&b, Vector::zeros(), q1);
+    let upper = PosedBuffers::new(&b, Vector::new(0.004, 0.013, 0.002), q2);
+    let mut out = Vec::new();
+    candidates(
+        &upper.view(&b),
+        &lower.view(&b),
+        0.01,
+        &mut out,
+        &mut CandidateScratch::default(),
+    );
+    let kinds: std::collections::BTreeSet<_> = out.iter().map(|c| c.kind).collect();
+    assert!(kinds.len() >= 4, "too few kinds to test the order: {kinds:?}");
+    assert!(out.windows(2).all(|w| w[0] < w[1]), "{out:#?}");
+}
