@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use talus_geometry::contact::{candidates, evaluate, point_core_distance};
 use talus_geometry::math::Matrix3;
 use talus_geometry::posed::pose_into;
-use talus_geometry::{Candidate, CandidateScratch, PosedShape, SpheroPolyhedron};
+use talus_geometry::{Candidate, CandidateScratch, Listed, PosedShape, SpheroPolyhedron};
 
 /// Pairs per parallel work item: fixed, so that every sum is done in the same order whatever the
 /// number of threads.
@@ -235,9 +235,9 @@ pub(crate) struct Pair {
     /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
     pub rel0: Vector,
     pub turned0: [Real; 2],
-    /// The level-2 list: feature pairs within the margin at the last refresh, sorted. Only
-    /// identities, so that the many candidates that never touch cost 12 bytes each.
-    pub cands: Vec<Candidate>,
+    /// The level-2 list: feature pairs within the margin at the last refresh, sorted, each with
+    /// its gap then. No history, so that the many candidates that never touch cost 16 bytes.
+    pub cands: Vec<Listed>,
     /// The sub-contacts with a history, sorted by candidate: every active one is in `cands`.
     pub slots: Vec<Slot>,
     /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
@@ -330,10 +330,12 @@ impl ContactTable {
             .map_init(Scratch::default, |scratch, (pairs, energy)| {
                 scratch.refreshes = 0;
                 for pair in pairs.iter_mut() {
-                    if needs_refresh(pair, ctx) {
+                    let mut moved = relative_motion(pair, ctx);
+                    if moved >= ctx.margin {
                         refresh(pair, ctx, scratch);
+                        moved = 0.0;
                     }
-                    let d = eval_pair(pair, ctx);
+                    let d = eval_pair(pair, ctx, moved);
                     let e = &mut energy[pair.class as usize];
                     e[0] += d[0];
                     e[1] += d[1];
@@ -593,18 +595,18 @@ fn drop_pair(p: Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>
     }
 }
 
-/// Whether the bodies of `pair` may have moved, relative to each other, by more than the
-/// level-2 margin since its candidates were listed.
+/// A bound (m) on how far any core point of one body of `pair` has moved relative to the other
+/// since its candidates were listed (infinite if they must be listed anew): relative translation
+/// plus each body's accumulated rotation times its core radius.
 #[inline]
-fn needs_refresh(pair: &Pair, ctx: &EvalContext) -> bool {
+fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
     if pair.stale {
-        return true;
+        return Real::INFINITY;
     }
     let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
-    let moved = (bi.pos - bj.pos - pair.rel0).norm()
+    (bi.pos - bj.pos - pair.rel0).norm()
         + (bi.turned - pair.turned0[0]) * bi.core_radius
-        + (bj.turned - pair.turned0[1]) * bj.core_radius;
-    moved >= ctx.margin
+        + (bj.turned - pair.turned0[1]) * bj.core_radius
 }
 
 /// Lists the pair's candidates anew.
@@ -722,16 +724,16 @@ fn quiet(slot: &mut Slot) -> bool {
     slot.entity.is_none()
 }
 
-/// Evaluates the sub-contacts of one pair; returns the energy dissipated in this step (J):
-/// normal, friction.
+/// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
+/// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
+/// friction. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
 #[inline]
-fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
+fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     let mut dissipated = [0.0; 2];
     if pair.cands.is_empty() && pair.slots.is_empty() {
-        pair.active = 0;
-        pair.force = Vector::zeros();
-        pair.torque_i = Vector::zeros();
-        pair.torque_j = Vector::zeros();
+        // No history: the last evaluation had no active point and left exact zeros. Most pairs
+        // of a dense packing are such far pairs: not writing them again saves memory traffic.
+        debug_assert!(pair.active == 0 && pair.force == Vector::zeros());
         return dissipated;
     }
     let (i, j) = (pair.i as usize, pair.j as usize);
@@ -765,12 +767,12 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
     let (mut a, mut k) = (0, 0);
     let mut spent = false;
     loop {
-        let c = match (cands.get(a), slots.get(k)) {
-            (Some(c), h) if h.is_none_or(|h| h.cand >= *c) => {
+        let (c, far) = match (cands.get(a), slots.get(k)) {
+            (Some(l), h) if h.is_none_or(|h| h.cand >= l.candidate) => {
                 a += 1;
-                *c
+                (l.candidate, Real::from(l.gap) > moved)
             }
-            (_, Some(h)) if h.active => h.cand,
+            (_, Some(h)) if h.active => (h.cand, false),
             (_, Some(_)) => {
                 spent |= quiet(&mut slots[k]);
                 k += 1;
@@ -779,7 +781,13 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext) -> [Real; 2] {
             _ => break, // neither a candidate nor a history left
         };
         let has = k < slots.len() && slots[k].cand == c;
-        match evaluate(&si, &sj, c) {
+        // An active one is always evaluated: it may end in this step.
+        let touching = if far && !(has && slots[k].active) {
+            None
+        } else {
+            evaluate(&si, &sj, c)
+        };
+        match touching {
             Some(g) => {
                 if !has {
                     slots.insert(k, Slot::new(c));

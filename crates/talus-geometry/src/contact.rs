@@ -66,6 +66,17 @@ pub struct Candidate {
     pub feature_j: u32,
 }
 
+/// An entry of the level-2 Verlet list: a candidate and the gap (m) between the swept spheres of
+/// its two features when it was listed (distance of the core features minus the radii), rounded
+/// down. It cannot touch before the bodies have moved, relative to each other, by that much.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Listed {
+    /// The feature pair.
+    pub candidate: Candidate,
+    /// Gap at listing (m); negative if the features overlapped.
+    pub gap: f32,
+}
+
 /// Where and how deep one sub-contact is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubContactGeometry {
@@ -416,16 +427,17 @@ fn segment_near_box(a: &Vector, b: &Vector, s: &PosedShape, reach: Real) -> bool
 /// Appends to `out` every feature pair of bodies `i` and `j` whose core features are closer than
 /// the sum of the radii plus `margin` (m): the sub-contacts that may become active while the two
 /// bodies move, relative to each other, by less than `margin`. Features far from the other
-/// core's bounding box are pruned first. Appended in [`Candidate`] order.
+/// core's bounding box are pruned first. Appended in [`Candidate`] order, each with its gap.
 pub fn candidates(
     si: &PosedShape,
     sj: &PosedShape,
     margin: Real,
-    out: &mut Vec<Candidate>,
+    out: &mut Vec<Listed>,
     scratch: &mut CandidateScratch,
 ) {
     let start = out.len();
-    let reach = si.shape.radius() + sj.shape.radius() + margin;
+    let radii = si.shape.radius() + sj.shape.radius();
+    let reach = radii + margin;
     let CandidateScratch {
         near_vi,
         near_vj,
@@ -456,12 +468,19 @@ pub fn candidates(
     near_vertices(sj, si, near_vj);
     near_edges(si, sj, near_ei);
     near_edges(sj, si, near_ej);
-    let mut push = |kind, feature_i: u32, feature_j: u32| {
-        out.push(Candidate {
-            kind,
-            feature_i,
-            feature_j,
-        })
+    // `distance`: between the core features (m); listed if under `reach`.
+    let mut push = |kind, feature_i: u32, feature_j: u32, distance: Real| {
+        if distance < reach {
+            out.push(Listed {
+                candidate: Candidate {
+                    kind,
+                    feature_i,
+                    feature_j,
+                },
+                // f64 -> f32 rounds to nearest: one step down makes it a lower bound.
+                gap: ((distance - radii) as f32).next_down(),
+            })
+        }
     };
     let edge = |s: &PosedShape, e: u32| {
         let [a, b] = s.shape.edges()[e as usize];
@@ -470,42 +489,53 @@ pub fn candidates(
     for &a in near_vi.iter() {
         let pa = &si.vertices[a as usize];
         for &b in near_vj.iter() {
-            if (pa - sj.vertices[b as usize]).norm() < reach {
-                push(SubContactKind::VertexVertex, a, b);
-            }
+            push(
+                SubContactKind::VertexVertex,
+                a,
+                b,
+                (pa - sj.vertices[b as usize]).norm(),
+            );
         }
         for &e in near_ej.iter() {
             let (p, q) = edge(sj, e);
-            if point_segment_distance(pa, &p, &q) < reach {
-                push(SubContactKind::VertexEdge, a, e);
-            }
+            push(
+                SubContactKind::VertexEdge,
+                a,
+                e,
+                point_segment_distance(pa, &p, &q),
+            );
         }
     }
     for &e in near_ei.iter() {
         let (p, q) = edge(si, e);
         for &b in near_vj.iter() {
-            if point_segment_distance(&sj.vertices[b as usize], &p, &q) < reach {
-                push(SubContactKind::EdgeVertex, e, b);
-            }
+            let d = point_segment_distance(&sj.vertices[b as usize], &p, &q);
+            push(SubContactKind::EdgeVertex, e, b, d);
         }
         for &f in near_ej.iter() {
             let (r, t) = edge(sj, f);
-            if segment_segment_distance(&p, &q, &r, &t) < reach {
-                push(SubContactKind::EdgeEdge, e, f);
-            }
+            push(
+                SubContactKind::EdgeEdge,
+                e,
+                f,
+                segment_segment_distance(&p, &q, &r, &t),
+            );
         }
     }
-    // Vertex-face: each near vertex brought once into the other body's frame.
-    let face_near = |local: &Vector, s: &PosedShape, f: usize| {
-        face_height(local, s, f).abs() < reach
-            && local_point_face_distance(local, s.shape, f) < reach
+    // Vertex-face: each near vertex brought once into the other body's frame; the cheap
+    // plane-distance test first.
+    let face_distance = |local: &Vector, s: &PosedShape, f: usize| {
+        if face_height(local, s, f).abs() < reach {
+            local_point_face_distance(local, s.shape, f)
+        } else {
+            Real::INFINITY
+        }
     };
     for &a in near_vi.iter() {
         let local = sj.to_local(&si.vertices[a as usize]);
         for f in 0..sj.shape.face_count() {
-            if face_near(&local, sj, f) {
-                push(SubContactKind::VertexFace, a, f as u32);
-            }
+            let d = face_distance(&local, sj, f);
+            push(SubContactKind::VertexFace, a, f as u32, d);
         }
     }
     locals.clear();
@@ -516,14 +546,13 @@ pub fn candidates(
     );
     for f in 0..si.shape.face_count() {
         for (&b, local) in near_vj.iter().zip(locals.iter()) {
-            if face_near(local, si, f) {
-                push(SubContactKind::FaceVertex, f as u32, b);
-            }
+            let d = face_distance(local, si, f);
+            push(SubContactKind::FaceVertex, f as u32, b, d);
         }
     }
     // The loops above interleave kinds (vertex-vertex and vertex-edge per vertex...): callers
     // merge these lists with sorted histories.
-    out[start..].sort_unstable();
+    out[start..].sort_unstable_by_key(|l| l.candidate);
 }
 
 /// Distance (m) from `local` (a point in the frame of `shape`) to face `f` (the closed polygon).
@@ -561,10 +590,9 @@ fn local_point_face_distance(
 pub fn all_contacts(si: &PosedShape, sj: &PosedShape) -> Vec<(Candidate, SubContactGeometry)> {
     let mut cands = Vec::new();
     candidates(si, sj, 0.0, &mut cands, &mut CandidateScratch::default());
-    debug_assert!(cands.windows(2).all(|w| w[0] < w[1]));
     cands
         .into_iter()
-        .filter_map(|c| evaluate(si, sj, c).map(|g| (c, g)))
+        .filter_map(|l| evaluate(si, sj, l.candidate).map(|g| (l.candidate, g)))
         .collect()
 }
 

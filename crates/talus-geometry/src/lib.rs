@@ -11,7 +11,7 @@ pub mod math;
 pub mod posed;
 pub mod shape;
 
-pub use contact::{Candidate, CandidateScratch, SubContactGeometry, SubContactKind};
+pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubContactKind};
 pub use mass::MassProperties;
 pub use math::{Real, Rotation, Vector};
 pub use posed::PosedShape;

@@ -187,7 +187,26 @@ fn candidates_come_sorted_and_unique() {
         &mut out,
         &mut CandidateScratch::default(),
     );
-    let kinds: std::collections::BTreeSet<_> = out.iter().map(|c| c.kind).collect();
-    assert!(kinds.len() >= 4, "too few kinds to test the order: {kinds:?}");
-    assert!(out.windows(2).all(|w| w[0] < w[1]), "{out:#?}");
+    let kinds: std::collections::BTreeSet<_> = out.iter().map(|l| l.candidate.kind).collect();
+    assert!(
+        kinds.len() >= 4,
+        "too few kinds to test the order: {kinds:?}"
+    );
+    assert!(
+        out.windows(2).all(|w| w[0].candidate < w[1].candidate),
+        "{out:#?}"
+    );
+    // Each gap is a lower bound of the swept spheres' gap, and every listed pair is within it.
+    for l in &out {
+        assert!(l.gap < 0.01, "{l:?}");
+    }
+    let touching = all_contacts(&upper.view(&b), &lower.view(&b));
+    for (c, g) in &touching {
+        let l = out.iter().find(|l| l.candidate == *c).expect("listed");
+        assert!(
+            f64::from(l.gap) <= -g.overlap,
+            "{l:?} vs overlap {}",
+            g.overlap
+        );
+    }
 }
