@@ -525,13 +525,15 @@ impl Loaded {
         let critical_dt = sim.critical_time_step();
         sim.check_time_step()
             .map_err(|e| self.err("dt".into(), &["dt"], e.to_string()))?;
+        // The preparation has its own duration and rest criterion.
+        let (duration, rest) = match prep {
+            Some(p) => (p.duration, &p.stop_at_rest),
+            None => (s.duration, &s.stop_at_rest),
+        };
         let plan = RunPlan {
-            duration: s.duration,
+            duration,
             output_interval: s.output_interval,
-            rest_threshold: s
-                .stop_at_rest
-                .as_ref()
-                .map(|r| (r.kinetic_energy, r.after_s)),
+            rest_threshold: rest.as_ref().map(|r| (r.kinetic_energy, r.after_s)),
         };
         Ok(Built {
             sim,
