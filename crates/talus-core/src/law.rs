@@ -111,6 +111,45 @@ pub trait ContactLaw: Send + Sync + std::fmt::Debug {
     }
 }
 
+/// The normal side of one step of a law: what [`conclude`] needs besides the tangential step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalStep {
+    /// New normal force magnitude (N), >= 0.
+    pub force: Real,
+    /// Elastic energy (J) that a full unloading from the new state would return.
+    pub stored: Real,
+    /// The law's own history for the next step (`ContactState::extra`).
+    pub extra: [Real; 2],
+}
+
+/// Ends one step of a law the way every law must for the energy budget to close: books as
+/// normal dissipation the trapezoid work of the normal force on the mid-step approach minus the
+/// change of stored energy, writes the sub-contact's new state and returns the force on body `i`
+/// (normal plus tangential, N) with the energies dissipated in the step (J).
+pub fn conclude(
+    kin: &ContactKinematics,
+    st: &mut ContactState,
+    normal: NormalStep,
+    t: tangential::TangentialStep,
+) -> ContactResponse {
+    let dissipated_normal = trapezoid_work(st.normal_force, normal.force, normal_approach(kin))
+        - (normal.stored - st.stored_normal);
+    *st = ContactState {
+        overlap: kin.overlap,
+        normal: kin.normal,
+        normal_force: normal.force,
+        tangential_force: t.force,
+        extra: normal.extra,
+        stored_normal: normal.stored,
+        stored_tangential: t.stored,
+    };
+    ContactResponse {
+        force: kin.normal * normal.force + t.force,
+        dissipated_normal,
+        dissipated_friction: t.dissipated,
+    }
+}
+
 /// Work (J) done on a sub-contact over one step by a force going from `f_prev` to `f_new` along a
 /// displacement `d`: the velocity-Verlet consistent trapezoid rule.
 #[inline]

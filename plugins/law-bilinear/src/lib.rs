@@ -18,8 +18,8 @@
 //! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
 
 use talus_core::law::{
-    normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin,
-    ContactResponse, ContactState,
+    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
+    ContactState, NormalStep,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::Real;
@@ -71,7 +71,6 @@ impl ContactLaw for Bilinear {
     fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
         let kn = self.kn * kin.stiffness_share;
         let kt = self.kt_over_kn * kn;
-        let n = kin.normal;
         let h = kin.overlap;
 
         // Normal: incremental loading, unloading on the line en2 kn h. Whether the overlap grows
@@ -100,27 +99,15 @@ impl ContactLaw for Bilinear {
         } else {
             fn_new * h - fn_new * fn_new / (2.0 * self.en2 * kn)
         };
-        let dissipated_normal =
-            trapezoid_work(fn_prev, fn_new, normal_approach(kin)) - (stored_n - st.stored_normal);
+        let normal = NormalStep {
+            force: fn_new,
+            stored: stored_n,
+            extra: [dh, 1.0],
+        };
 
         // Tangential: spring turned with the frame, incremented, capped by Coulomb.
         let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-        let (ft_new, stored_t, dissipated_friction) = (t.force, t.stored, t.dissipated);
-
-        *st = ContactState {
-            overlap: h,
-            normal: n,
-            normal_force: fn_new,
-            tangential_force: ft_new,
-            extra: [dh, 1.0],
-            stored_normal: stored_n,
-            stored_tangential: stored_t,
-        };
-        ContactResponse {
-            force: n * fn_new + ft_new,
-            dissipated_normal,
-            dissipated_friction,
-        }
+        conclude(kin, st, normal, t)
     }
 
     fn max_stiffness(&self) -> Real {

@@ -39,8 +39,8 @@
 //! The stiffness share of the kinematics multiplies the elastic force, `S_n` and `kt`.
 
 use talus_core::law::{
-    damping, normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw,
-    ContactLawPlugin, ContactResponse, ContactState,
+    conclude, damping, tangential, ContactKinematics, ContactLaw, ContactLawPlugin,
+    ContactResponse, ContactState, NormalStep,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::Real;
@@ -215,7 +215,6 @@ impl HertzMindlin {
 
 impl ContactLaw for HertzMindlin {
     fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
-        let n = kin.normal;
         let h = kin.overlap;
         let share = kin.stiffness_share;
         let a = (self.reduced_radius(kin.radii) * h).sqrt(); // contact radius (m)
@@ -234,9 +233,11 @@ impl ContactLaw for HertzMindlin {
         };
         let c = 2.0 * self.beta * (kin.effective_mass * s_n).sqrt();
         let fn_new = (f_elastic + weight * c * rate).max(0.0);
-        let stored_n = 0.4 * f_elastic * h;
-        let dissipated_normal = trapezoid_work(st.normal_force, fn_new, normal_approach(kin))
-            - (stored_n - st.stored_normal);
+        let normal = NormalStep {
+            force: fn_new,
+            stored: 0.4 * f_elastic * h,
+            extra: [kt, mid_rate],
+        };
 
         let scale = if seen && kt < st.extra[0] {
             kt / st.extra[0]
@@ -244,21 +245,7 @@ impl ContactLaw for HertzMindlin {
             1.0
         };
         let t = tangential::spring_coulomb(kin, st, kt, scale, self.mu * fn_new);
-
-        *st = ContactState {
-            overlap: h,
-            normal: n,
-            normal_force: fn_new,
-            tangential_force: t.force,
-            extra: [kt, mid_rate],
-            stored_normal: stored_n,
-            stored_tangential: t.stored,
-        };
-        ContactResponse {
-            force: n * fn_new + t.force,
-            dissipated_normal,
-            dissipated_friction: t.dissipated,
-        }
+        conclude(kin, st, normal, t)
     }
 
     /// The larger of the normal and Mindlin stiffnesses, `2 E* a` and `8 G* a`, at the contact

@@ -33,8 +33,8 @@
 //! within the step, to second order in dt.
 
 use talus_core::law::{
-    damping, normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw,
-    ContactLawPlugin, ContactResponse, ContactState,
+    conclude, damping, tangential, ContactKinematics, ContactLaw, ContactLawPlugin,
+    ContactResponse, ContactState, NormalStep,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::Real;
@@ -123,7 +123,6 @@ impl ContactLaw for SpringDashpot {
     fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
         let k = self.kn * kin.stiffness_share;
         let kt = self.kt_over_kn * k;
-        let n = kin.normal;
         let h = kin.overlap;
 
         // extra[0]: the mid-step overlap rate of the previous step; extra[1] > 0: it exists.
@@ -136,26 +135,13 @@ impl ContactLaw for SpringDashpot {
         };
         let c = 2.0 * self.zeta * (kin.effective_mass * k).sqrt();
         let fn_new = (k * h + weight * c * rate).max(0.0);
-        let stored_n = 0.5 * k * h * h;
-        let dissipated_normal = trapezoid_work(st.normal_force, fn_new, normal_approach(kin))
-            - (stored_n - st.stored_normal);
-
-        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-
-        *st = ContactState {
-            overlap: h,
-            normal: n,
-            normal_force: fn_new,
-            tangential_force: t.force,
+        let normal = NormalStep {
+            force: fn_new,
+            stored: 0.5 * k * h * h,
             extra: [mid_rate, 1.0],
-            stored_normal: stored_n,
-            stored_tangential: t.stored,
         };
-        ContactResponse {
-            force: n * fn_new + t.force,
-            dissipated_normal,
-            dissipated_friction: t.dissipated,
-        }
+        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
+        conclude(kin, st, normal, t)
     }
 
     /// The larger of `kn` and `kt`, inflated by the dashpot's effect on the stability limit

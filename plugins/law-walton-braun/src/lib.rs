@@ -26,8 +26,8 @@
 //! overlap and does not depend on it.
 
 use talus_core::law::{
-    normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin,
-    ContactResponse, ContactState,
+    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
+    ContactState, NormalStep,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::Real;
@@ -103,7 +103,6 @@ impl ContactLaw for WaltonBraun {
         let k1 = self.kn * kin.stiffness_share;
         let k2 = k1 / self.en2;
         let kt = self.kt_over_kn * k1;
-        let n = kin.normal;
         let h = kin.overlap;
 
         // Normal: on the loading line while the unloading line through h0 lies above it.
@@ -114,26 +113,13 @@ impl ContactLaw for WaltonBraun {
         } else {
             (unloading.max(0.0), h0)
         };
-        let stored_n = fn_new * fn_new / (2.0 * k2);
-        let dissipated_normal = trapezoid_work(st.normal_force, fn_new, normal_approach(kin))
-            - (stored_n - st.stored_normal);
-
-        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-
-        *st = ContactState {
-            overlap: h,
-            normal: n,
-            normal_force: fn_new,
-            tangential_force: t.force,
+        let normal = NormalStep {
+            force: fn_new,
+            stored: fn_new * fn_new / (2.0 * k2),
             extra: [h0_new, 0.0],
-            stored_normal: stored_n,
-            stored_tangential: t.stored,
         };
-        ContactResponse {
-            force: n * fn_new + t.force,
-            dissipated_normal,
-            dissipated_friction: t.dissipated,
-        }
+        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
+        conclude(kin, st, normal, t)
     }
 
     /// The unloading stiffness `kn / en2`, the steepest branch, or the tangential stiffness if

@@ -20,8 +20,8 @@
 //! History: `ContactState::extra[0]` holds `h0` (m); a new sub-contact starts with `h0 = 0`.
 
 use talus_core::law::{
-    normal_approach, tangential, trapezoid_work, ContactKinematics, ContactLaw, ContactLawPlugin,
-    ContactResponse, ContactState,
+    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
+    ContactState, NormalStep,
 };
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::Real;
@@ -98,24 +98,16 @@ impl ContactLaw for LinearHysteretic {
         } else {
             unloading.max(0.0)
         };
-        let stored_n = f * f / (2.0 * ku);
-        let dissipated_normal = trapezoid_work(st.normal_force, f, normal_approach(kin))
-            - (stored_n - st.stored_normal);
-        let t = tangential::spring_coulomb(kin, st, self.kt_over_kn * kn, 1.0, self.mu * f);
-        *st = ContactState {
-            overlap: h,
-            normal: kin.normal,
-            normal_force: f,
-            tangential_force: t.force,
+        // The elastic energy a full unloading returns, and the law's history.
+        let normal = NormalStep {
+            force: f,
+            stored: f * f / (2.0 * ku),
             extra: [h0, 0.0],
-            stored_normal: stored_n,
-            stored_tangential: t.stored,
         };
-        ContactResponse {
-            force: kin.normal * f + t.force,
-            dissipated_normal,
-            dissipated_friction: t.dissipated,
-        }
+        let t = tangential::spring_coulomb(kin, st, self.kt_over_kn * kn, 1.0, self.mu * f);
+        // Books the dissipation (trapezoid work minus the change of stored energy), writes the
+        // state, returns the force.
+        conclude(kin, st, normal, t)
     }
 
     /// The stiffest line a point shows (N/m): the unloading one, or the tangential spring.
