@@ -397,6 +397,13 @@ impl ContactTable {
             .filter(|b| b.support)
             .map(|b| (b.pos - b.pos1).norm() + (b.turned - b.turned1) * b.core_radius)
             .fold(0.0, Real::max);
+        // Free pairs are listed by the gap of their core boxes, which turn with the bodies: a
+        // pair may close by the relative translation plus both bodies' rotations since then.
+        let turned_most = bodies
+            .iter()
+            .filter(|b| !b.support)
+            .map(|b| (b.turned - b.turned1) * b.core_radius)
+            .fold(0.0, Real::max);
         let (lo, hi, slack_hit) = bodies
             .par_iter()
             .filter(|b| !b.support)
@@ -434,7 +441,7 @@ impl ContactTable {
             return false; // no free body
         }
         // Any two displacements differ by at most the diagonal of their bounding box.
-        (hi - lo).norm() >= margin
+        (hi - lo).norm() + 2.0 * turned_most >= margin
     }
 
     /// Rebuilds level 1 for the current positions; pairs that remain keep their candidates and
@@ -633,7 +640,41 @@ fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
     scratch.refreshes += 1;
 }
 
-/// Body pairs whose bounding spheres are closer than `margin`: a uniform grid for free bodies,
+/// A lower bound (m) of the gap between the rounded shapes of two bodies: the largest separation
+/// of their core bounding boxes along the 15 axes of the separating-axis test (the boxes' axes
+/// and their cross products), minus both radii. The true gap is at least the separation along
+/// any one axis; for flat bricks it is far tighter than the bounding spheres.
+fn box_gap(a: &BodyState, b: &BodyState, shapes: &[ShapeEntry]) -> Real {
+    let (sa, sb) = (
+        &shapes[a.shape as usize].shape,
+        &shapes[b.shape as usize].shape,
+    );
+    let ((ca, ha), (cb, hb)) = (sa.core_box(), sb.core_box());
+    let d = (b.pos + b.rmat * cb) - (a.pos + a.rmat * ca);
+    let extent = |r: &Matrix3, h: &Vector, axis: &Vector| {
+        (0..3)
+            .map(|k| h[k] * r.column(k).dot(axis).abs())
+            .sum::<Real>()
+    };
+    let mut sep = Real::NEG_INFINITY;
+    let mut test = |axis: Vector| {
+        let len = axis.norm();
+        if len > 1e-9 {
+            let u = axis / len;
+            sep = sep.max(d.dot(&u).abs() - extent(&a.rmat, &ha, &u) - extent(&b.rmat, &hb, &u));
+        }
+    };
+    for k in 0..3 {
+        test(a.rmat.column(k).into_owned());
+        test(b.rmat.column(k).into_owned());
+        for m in 0..3 {
+            test(a.rmat.column(k).cross(&b.rmat.column(m)));
+        }
+    }
+    sep - sa.radius() - sb.radius()
+}
+
+/// Body pairs closer than `margin`, by bounding spheres then core boxes: a uniform grid for free bodies,
 /// and a direct test of each free body against each support. Sorted by `(i, j)`. Also sets each
 /// free body's slack to the supports it is not paired with.
 fn find_pairs(
@@ -684,7 +725,10 @@ fn find_pairs(
                                 break;
                             }
                             let bj = &bodies[j];
-                            if j > i && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin {
+                            if j > i
+                                && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin
+                                && box_gap(bi, bj, shapes) < margin
+                            {
                                 out.extend(make(i, j));
                             }
                         }
