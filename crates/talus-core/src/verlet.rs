@@ -456,16 +456,24 @@ impl ContactTable {
         margins: Margins,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        let mut fresh = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
+        // Keys first (8 bytes a pair), so that only the old and the new lists coexist.
+        let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
+        let mut fresh = Vec::with_capacity(keys.len());
         let old = std::mem::take(&mut self.pairs);
         let mut old = old.into_iter().peekable();
-        for p in fresh.iter_mut() {
-            while let Some(o) = old.next_if(|o| (o.i, o.j) < (p.i, p.j)) {
+        for &(i, j) in &keys {
+            while let Some(o) = old.next_if(|o| (o.i, o.j) < (i, j)) {
                 drop_pair(o, ledger, despawn);
             }
-            if let Some(o) = old.next_if(|o| (o.i, o.j) == (p.i, p.j)) {
-                *p = o;
-            }
+            fresh.push(match old.next_if(|o| (o.i, o.j) == (i, j)) {
+                Some(o) => o,
+                None => {
+                    let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
+                    let class = ledger.class(a.material, b.material);
+                    let law = class_law[class].expect("find_pairs keeps pairs with a law");
+                    Pair::new(i, j, class as u16, law, a.support || b.support)
+                }
+            });
         }
         for o in old {
             drop_pair(o, ledger, despawn);
@@ -674,7 +682,8 @@ fn box_gap(a: &BodyState, b: &BodyState, shapes: &[ShapeEntry]) -> Real {
     sep - sa.radius() - sb.radius()
 }
 
-/// Body pairs closer than `margin`, by bounding spheres then core boxes: a uniform grid for free bodies,
+/// Keys `(i, j)` of the body pairs closer than `margin`, by bounding spheres then core boxes, and
+/// only of material classes that have a law: a uniform grid for free bodies,
 /// and a direct test of each free body against each support. Sorted by `(i, j)`. Also sets each
 /// free body's slack to the supports it is not paired with.
 fn find_pairs(
@@ -684,7 +693,7 @@ fn find_pairs(
     class_law: &[Option<u16>],
     ledger: &EnergyLedger,
     margin: Real,
-) -> Vec<Pair> {
+) -> Vec<(u32, u32)> {
     let reach = |b: &BodyState| shapes[b.shape as usize].reach();
     let free: Vec<usize> = (0..bodies.len()).filter(|&b| !bodies[b].support).collect();
     let supports: Vec<usize> = (0..bodies.len()).filter(|&b| bodies[b].support).collect();
@@ -697,19 +706,13 @@ fn find_pairs(
     let mut keyed: Vec<((i64, i64, i64), usize)> =
         free.iter().map(|&b| (key(&bodies[b].pos), b)).collect();
     keyed.par_sort_unstable();
-    let make = |i: usize, j: usize| -> Option<Pair> {
+    // Only pairs of material classes that have a law.
+    let make = |i: usize, j: usize| -> Option<(u32, u32)> {
         let (a, b) = (i.min(j), i.max(j));
-        let class = ledger.class(bodies[a].material, bodies[b].material);
-        let law = class_law[class]?;
-        Some(Pair::new(
-            a as u32,
-            b as u32,
-            class as u16,
-            law,
-            bodies[a].support || bodies[b].support,
-        ))
+        class_law[ledger.class(bodies[a].material, bodies[b].material)]?;
+        Some((a as u32, b as u32))
     };
-    let found: Vec<(Vec<Pair>, Real)> = free
+    let found: Vec<(Vec<(u32, u32)>, Real)> = free
         .par_iter()
         .map(|&i| {
             let bi = &bodies[i];
@@ -750,12 +753,12 @@ fn find_pairs(
             (out, slack)
         })
         .collect();
-    let mut pairs = Vec::new();
+    let mut pairs = Vec::with_capacity(found.iter().map(|(p, _)| p.len()).sum());
     for (&i, (p, slack)) in free.iter().zip(found) {
         pairs.extend(p);
         bodies[i].support_slack = slack;
     }
-    pairs.sort_unstable_by_key(|p| (p.i, p.j));
+    pairs.sort_unstable();
     pairs
 }
 
