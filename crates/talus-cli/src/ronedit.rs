@@ -52,6 +52,13 @@ impl Node {
             _ => None,
         }
     }
+    /// The value of a number.
+    pub fn number(&self) -> Option<f64> {
+        match &self.kind {
+            Kind::Atom(a) => a.parse().ok(),
+            _ => None,
+        }
+    }
     /// The name of a named struct or tuple (`Lattice(...)`).
     pub fn name(&self) -> Option<&str> {
         match &self.kind {

@@ -56,6 +56,11 @@ struct Summary {
     final_budget: talus_core::EnergyBudget,
     /// The prepared packing's fill, if the run started from one.
     packing: Option<PackingSummary>,
+    /// The device's slope angle (deg) and phi_ap top point (m), tilt applied, for the report.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    slope_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    top_point_m: Option<[f64; 2]>,
 }
 
 /// The fill of the prepared packing (see `talus_core::packing`), under the preparation's gravity.
@@ -294,6 +299,8 @@ fn run_in(
         energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
         packing,
+        slope_deg: loaded.report_geometry().0,
+        top_point_m: loaded.report_geometry().1,
     };
     checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();

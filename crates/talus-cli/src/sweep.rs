@@ -52,6 +52,10 @@ pub struct Variant {
     /// Simulated time (s), instead of the base's `duration`.
     #[serde(default)]
     pub duration: Option<f64>,
+    /// Slope angle (deg), instead of the base's `slope_deg`: the base's `tilt` (its hinge and
+    /// fixed supports) turns the device by the difference. Each angle pours its own packing.
+    #[serde(default)]
+    pub slope_deg: Option<f64>,
 }
 
 /// Options of `talus sweep`.
@@ -218,6 +222,31 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                         None => e.add_field(base, l, "random_orientation_seed", &s.to_string()),
                     }
                 }
+            }
+            if let Some(a) = v.slope_deg {
+                let base_slope = root.field("slope_deg").and_then(|n| n.number());
+                let degrees = root
+                    .field("tilt")
+                    .and_then(|t| t.field("degrees"))
+                    .filter(|n| n.number().is_some());
+                let (Some(base_slope), Some(degrees)) = (base_slope, degrees) else {
+                    return Err(format!(
+                        "variant `{}`: a slope angle needs the base's `slope_deg` and a `tilt` \
+                         with its `degrees` (e.g. `tilt: (hinge: (0.0, 0.0), degrees: 0.0, \
+                         fixed: [\"floor\"])`)",
+                        v.name
+                    ));
+                };
+                if !(a > 0.0 && a < 90.0) {
+                    return Err(format!(
+                        "variant `{}`: slope_deg must be in (0, 90) degrees, got {a}",
+                        v.name
+                    ));
+                }
+                // The tilt is measured from the base's geometry, whose slope is base_slope at a
+                // tilt of 0.
+                e.replace(degrees, format!("{:?}", base_slope - a));
+                packing.push_str(&format!("-slope{a}"));
             }
             if let Some(d) = v.duration {
                 if !(d > 0.0) {

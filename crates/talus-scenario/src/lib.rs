@@ -118,6 +118,56 @@ impl Loaded {
         }
     }
 
+    /// The tilt as a rotation and a point of its hinge line, checked: `None` without one.
+    fn tilt(&self) -> Result<Option<(Rotation, Vector)>, ScenarioError> {
+        let Some(t) = &self.scenario.tilt else {
+            return Ok(None);
+        };
+        if !t.degrees.is_finite() || !t.hinge.iter().all(|x| x.is_finite()) {
+            return Err(self.err(
+                "tilt".into(),
+                &["tilt"],
+                "a tilt needs a finite hinge (m) and angle (deg)",
+            ));
+        }
+        for f in &t.fixed {
+            if !self.scenario.supports.iter().any(|d| &d.name == f) {
+                let known: Vec<_> = self
+                    .scenario
+                    .supports
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect();
+                return Err(self.err(
+                    "tilt.fixed".into(),
+                    &["tilt", &quoted(f)],
+                    format!("unknown support `{f}`; defined: {}", known.join(", ")),
+                ));
+            }
+        }
+        let r = Rotation::from_axis_angle(&Vector::z_axis(), t.degrees.to_radians());
+        Ok(Some((r, Vector::new(t.hinge[0], t.hinge[1], 0.0))))
+    }
+
+    /// The device's slope angle (deg) and phi_ap top point (m) for the report, the tilt applied;
+    /// `None` for what the scenario does not state.
+    pub fn report_geometry(&self) -> (Option<f64>, Option<[f64; 2]>) {
+        let s = &self.scenario;
+        let (deg, hinge) = s
+            .tilt
+            .as_ref()
+            .map_or((0.0, [0.0; 2]), |t| (t.degrees, t.hinge));
+        let top = s.top_point.map(|[x, y]| {
+            let (sin, cos) = deg.to_radians().sin_cos();
+            let (dx, dy) = (x - hinge[0], y - hinge[1]);
+            [
+                hinge[0] + cos * dx - sin * dy,
+                hinge[1] + sin * dx + cos * dy,
+            ]
+        });
+        (s.slope_deg.map(|a| a - deg), top)
+    }
+
     /// Builds the simulation: checks every name, value and domain, computes the mass properties
     /// of each free shape (in its principal frame), spawns everything and checks the time step.
     pub fn build(&self) -> Result<Built, ScenarioError> {
@@ -220,9 +270,28 @@ impl Loaded {
             })
         };
 
+        // The device's tilt about its hinge: a rigid rotation of what it moves.
+        let tilt = self.tilt()?;
+        let tilted = |p: Pose| match &tilt {
+            Some((r, o)) => Pose {
+                position: o + r * (p.position - o),
+                orientation: r * p.orientation,
+            },
+            None => p,
+        };
+        let turn = |v: Vector| tilt.as_ref().map_or(v, |(r, _)| r * v);
+        let fixed = |name: &str| {
+            s.tilt
+                .as_ref()
+                .is_none_or(|t| t.fixed.iter().any(|f| f == name))
+        };
+        let gravity = match prep.and_then(|p| p.gravity) {
+            Some(g) => turn(v3(g)),
+            None => v3(s.gravity),
+        };
         let settings = SolverSettings {
             dt: s.dt,
-            gravity: v3(prep.and_then(|p| p.gravity).unwrap_or(s.gravity)),
+            gravity,
             pair_margin: s.pair_margin,
             subcontact_margin: s.subcontact_margin,
         };
@@ -252,17 +321,27 @@ impl Loaded {
                     ));
                 }
             }
+            let pose = Pose {
+                position: v3(d.position),
+                orientation,
+            };
+            let moves = !fixed(&d.name);
             sim.spawn_support(
                 &d.name,
                 sref,
                 m,
-                Pose {
-                    position: v3(d.position),
-                    orientation,
-                },
+                if moves { tilted(pose) } else { pose },
                 Velocity {
-                    linear: v3(d.velocity),
-                    angular: v3(d.angular_velocity),
+                    linear: if moves {
+                        turn(v3(d.velocity))
+                    } else {
+                        v3(d.velocity)
+                    },
+                    angular: if moves {
+                        turn(v3(d.angular_velocity))
+                    } else {
+                        v3(d.angular_velocity)
+                    },
                 },
                 if prep.is_some() { None } else { d.removed_at },
             );
@@ -309,9 +388,11 @@ impl Loaded {
             };
             // A body placed with orientation R in its shape's frame has principal orientation
             // R * principal_frame, and its centre of mass at position + R com.
-            let place = |position: Vector, r: Rotation| Pose {
-                position: position + r * mp.centre_of_mass,
-                orientation: r * mp.principal_frame,
+            let place = |position: Vector, r: Rotation| {
+                tilted(Pose {
+                    position: position + r * mp.centre_of_mass,
+                    orientation: r * mp.principal_frame,
+                })
             };
             match def {
                 BodiesDef::Body {
@@ -327,8 +408,8 @@ impl Loaded {
                         m,
                         place(v3(*position), r),
                         Velocity {
-                            linear: v3(*velocity),
-                            angular: v3(*angular_velocity),
+                            linear: turn(v3(*velocity)),
+                            angular: turn(v3(*angular_velocity)),
                         },
                         inertia,
                     );
@@ -387,7 +468,7 @@ impl Loaded {
                                     m,
                                     place(v3(*origin) + frame * offset, r),
                                     Velocity {
-                                        linear: v3(*velocity),
+                                        linear: turn(v3(*velocity)),
                                         angular: Vector::zeros(),
                                     },
                                     inertia,

@@ -52,6 +52,19 @@ pub struct Scenario {
     /// How the packing is prepared before the run (a pour), if it is.
     #[serde(default)]
     pub preparation: Option<Preparation>,
+    /// Slope angle of the device (deg), for the report: its ground is `Y = -X tan(slope)` for
+    /// `X < 0` and `Y = 0` beyond (the hinge at the origin). With a `tilt`, the report uses
+    /// `slope_deg - tilt.degrees`.
+    #[serde(default)]
+    pub slope_deg: Option<f64>,
+    /// Top point `(X, Y)` (m) of the Fahrboeschung angle phi_ap, for the report (turned with the
+    /// `tilt`).
+    #[serde(default)]
+    pub top_point: Option<[f64; 2]>,
+    /// A rotation of the device about a hinge line parallel to Z: how a sweep changes the slope
+    /// angle without rewriting the geometry.
+    #[serde(default)]
+    pub tilt: Option<Tilt>,
     /// Write `checkpoint.json` in the run folder every this much simulated time (s).
     #[serde(default)]
     pub checkpoint_interval: Option<f64>,
@@ -91,6 +104,22 @@ fn default_pair_margin() -> f64 {
 }
 fn default_subcontact_margin() -> f64 {
     5e-4
+}
+
+/// A rotation by `degrees` (counterclockwise seen from +Z, so that a positive tilt flattens a
+/// slope descending towards +X) about the line parallel to Z through `(hinge.0, hinge.1)`,
+/// applied to every support not named in `fixed`, to every free body (position, orientation,
+/// velocities) and to the preparation's gravity. The run's gravity is not turned.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tilt {
+    /// `(X, Y)` of the hinge line (m).
+    pub hinge: [f64; 2],
+    /// Rotation angle (deg).
+    pub degrees: f64,
+    /// Supports that stay as they are (the horizontal board).
+    #[serde(default)]
+    pub fixed: Vec<String>,
 }
 
 /// When a run counts as finished before its duration: the mass is at rest.
