@@ -75,13 +75,21 @@ fn quick_baseline_prepares_releases_measures_and_reports() {
     assert_eq!(summary["bricks"], 135);
     let err = summary["energy_balance_error"].as_f64().unwrap();
     assert!(err < 1e-3, "energy balance error {err}");
-    // The gate was removed: the mass moved down the slope.
+    // The gate was removed: the one-brick layer slid down the 45 deg slope as a block does on
+    // the brick-support friction (mu = 0.46): its centre of mass moved along X by
+    // 0.5 g (sin - mu cos) t^2 cos 45, to 10 % (side walls and brick-brick contacts aside).
     let deposit: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("deposit.json")).unwrap()).unwrap();
-    let xcm = deposit["X_CM_cm"].as_f64().unwrap();
+    let x = |k: &str| deposit[k][0].as_f64().unwrap();
+    let dx = x("centre_of_mass_final_m") - x("centre_of_mass_initial_m");
+    let t = deposit["last_frame_s"].as_f64().unwrap() - deposit["first_frame_s"].as_f64().unwrap();
+    let s45 = std::f64::consts::FRAC_1_SQRT_2;
+    let along = |a: f64| 0.5 * a * t * t * s45;
+    let (block, frictionless) = (along(9.81 * (s45 - 0.46 * s45)), along(9.81 * s45));
+    println!("centre of mass: {dx:.4} m along X in {t} s (block {block:.4}, frictionless {frictionless:.4})");
     assert!(
-        xcm > -100.0,
-        "centre of mass at X = {xcm} cm: the mass did not flow"
+        (dx / block - 1.0).abs() < 0.1,
+        "centre of mass moved {dx} m along X in {t} s: sliding block {block} m, frictionless {frictionless} m"
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
