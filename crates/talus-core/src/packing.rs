@@ -49,7 +49,8 @@ pub fn measure(sim: &Simulation, gravity: Vector, column: Real) -> Option<Packin
     let mut volumes: HashMap<u32, Real> = HashMap::new();
     let mut size: Real = 0.0;
     let mut sweep: Real = 0.0;
-    // (plan coordinates, height) of every swept vertex, and the centre of each body.
+    // Plan coordinates and top and bottom heights of every swept vertex; the centre and volume
+    // of each body.
     let mut points = Vec::new();
     let mut centres = Vec::new();
     let mut solid = 0.0;
