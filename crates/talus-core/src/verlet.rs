@@ -397,50 +397,40 @@ impl ContactTable {
             .filter(|b| b.support)
             .map(|b| (b.pos - b.pos1).norm() + (b.turned - b.turned1) * b.core_radius)
             .fold(0.0, Real::max);
-        // Free pairs are listed by the gap of their core boxes, which turn with the bodies: a
-        // pair may close by the relative translation plus both bodies' rotations since then.
-        let turned_most = bodies
-            .iter()
-            .filter(|b| !b.support)
-            .map(|b| (b.turned - b.turned1) * b.core_radius)
-            .fold(0.0, Real::max);
-        let (lo, hi, slack_hit) = bodies
+        // Per free body: its displacement's bounds, whether it reached its support slack, and
+        // its rotation since the rebuild times its core radius (free pairs are listed by the gap
+        // of their core boxes, which turn with the bodies).
+        let empty = || {
+            (
+                Vector::repeat(Real::INFINITY),
+                Vector::repeat(-Real::INFINITY),
+                false,
+                0.0,
+            )
+        };
+        let (lo, hi, slack_hit, turned_most) = bodies
             .par_iter()
             .filter(|b| !b.support)
-            .fold(
-                || {
-                    (
-                        Vector::repeat(Real::INFINITY),
-                        Vector::repeat(-Real::INFINITY),
-                        false,
-                    )
-                },
-                |(lo, hi, hit), b| {
-                    let d = b.pos - b.pos1;
-                    (
-                        lo.inf(&d),
-                        hi.sup(&d),
-                        hit || d.norm() + support_moved >= b.support_slack,
-                    )
-                },
-            )
-            .reduce(
-                || {
-                    (
-                        Vector::repeat(Real::INFINITY),
-                        Vector::repeat(-Real::INFINITY),
-                        false,
-                    )
-                },
-                |a, b| (a.0.inf(&b.0), a.1.sup(&b.1), a.2 || b.2),
-            );
+            .fold(empty, |(lo, hi, hit, turned), b| {
+                let d = b.pos - b.pos1;
+                (
+                    lo.inf(&d),
+                    hi.sup(&d),
+                    hit || d.norm() + support_moved >= b.support_slack,
+                    Real::max(turned, (b.turned - b.turned1) * b.core_radius),
+                )
+            })
+            .reduce(empty, |a, b| {
+                (a.0.inf(&b.0), a.1.sup(&b.1), a.2 || b.2, a.3.max(b.3))
+            });
         if slack_hit {
             return true;
         }
         if lo.x > hi.x {
             return false; // no free body
         }
-        // Any two displacements differ by at most the diagonal of their bounding box.
+        // Any two displacements differ by at most the diagonal of their bounding box; a pair may
+        // close by that plus both bodies' rotations.
         (hi - lo).norm() + 2.0 * turned_most >= margin
     }
 
