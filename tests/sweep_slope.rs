@@ -74,6 +74,8 @@ fn slope_variant_turns_the_device_about_its_hinge() {
     // The pour's gravity stays normal to the (new) slope.
     let g = tilted.build_preparation().unwrap().sim.settings().gravity;
     assert!((g + 9.81 * normal).norm() < 1e-4, "{g}");
+    // ... and the packing's fill is measured under that same gravity.
+    assert_eq!(tilted.preparation_gravity().unwrap(), g);
     // The report measures on a 35 deg slope from the turned top point.
     let (slope, top) = tilted.report_geometry();
     assert!((slope.unwrap() - 35.0).abs() < 1e-12);

@@ -256,11 +256,7 @@ fn run_in(
             .restore(&snap)
             .map_err(|e| format!("{}: {e}", prepared.display()))?;
         built.sim.restart_clock();
-        let gravity = s
-            .preparation
-            .as_ref()
-            .and_then(|p| p.gravity)
-            .unwrap_or(s.gravity);
+        let gravity = loaded.preparation_gravity().map_err(|e| e.to_string())?;
         packing = measure_packing(&built.sim, gravity);
         // The preparation kept every support; the run removes them as the scenario says.
         for sup in &s.supports {
@@ -278,6 +274,7 @@ fn run_in(
         s.checkpoint_interval,
     )
     .map_err(|e| e.to_string())?;
+    let (slope_deg, top_point_m) = loaded.report_geometry();
     let summary = Summary {
         scenario: s.name.clone(),
         bricks,
@@ -299,8 +296,8 @@ fn run_in(
         energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
         packing,
-        slope_deg: loaded.report_geometry().0,
-        top_point_m: loaded.report_geometry().1,
+        slope_deg,
+        top_point_m,
     };
     checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -333,8 +330,7 @@ fn run_in(
 }
 
 /// Measures and prints the fill of the packing in `sim`, settled under `gravity` (m/s^2).
-fn measure_packing(sim: &Simulation, gravity: [f64; 3]) -> Option<PackingSummary> {
-    let g = talus_core::Vector::from(gravity);
+fn measure_packing(sim: &Simulation, g: talus_core::Vector) -> Option<PackingSummary> {
     let world = sim.world();
     let mut q = world.query::<(&talus_core::ShapeRef, &talus_core::Inertia)>();
     let (shape, mass) = q

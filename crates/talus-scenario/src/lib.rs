@@ -149,6 +149,16 @@ impl Loaded {
         Ok(Some((r, Vector::new(t.hinge[0], t.hinge[1], 0.0))))
     }
 
+    /// Gravity (m/s^2) the packing settles under: the preparation's own, turned with the tilt,
+    /// or the run's.
+    pub fn preparation_gravity(&self) -> Result<Vector, ScenarioError> {
+        let s = &self.scenario;
+        Ok(match s.preparation.as_ref().and_then(|p| p.gravity) {
+            Some(g) => self.tilt()?.map_or(v3(g), |(r, _)| r * v3(g)),
+            None => v3(s.gravity),
+        })
+    }
+
     /// The device's slope angle (deg) and phi_ap top point (m) for the report, the tilt applied;
     /// `None` for what the scenario does not state.
     pub fn report_geometry(&self) -> (Option<f64>, Option<[f64; 2]>) {
@@ -285,9 +295,9 @@ impl Loaded {
                 .as_ref()
                 .is_none_or(|t| t.fixed.iter().any(|f| f == name))
         };
-        let gravity = match prep.and_then(|p| p.gravity) {
-            Some(g) => turn(v3(g)),
-            None => v3(s.gravity),
+        let gravity = match phase {
+            Phase::Preparation => self.preparation_gravity()?,
+            Phase::Run => v3(s.gravity),
         };
         let settings = SolverSettings {
             dt: s.dt,
