@@ -50,7 +50,13 @@ struct BenchResult {
     share_observers: f64,
     list_rebuilds: u64,
     subcontact_refreshes: u64,
+    /// Peak resident memory of the whole process (MB), loading of the prepared state included.
     peak_rss_mb: f64,
+    /// Peak resident memory while the K steps ran (MB): the simulation with its contact lists,
+    /// after what the loading freed was handed back to the system.
+    peak_rss_stepping_mb: f64,
+    /// `peak_rss_stepping_mb` per body (KB).
+    kb_per_body: f64,
     prepared_state: String,
 }
 
@@ -118,6 +124,8 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
     built.sim.restore(&checkpoint::read(&cached)?)?;
     // One step outside the timing: it lays out the arrays and lists every pair.
     built.sim.advance(1, &mut []);
+    let peak_loading = peak_rss_mb();
+    reset_peak_rss();
     let before = built.sim.phase_times();
     let (rebuilds0, refreshes0) = (built.sim.list_rebuilds(), built.sim.subcontact_refreshes());
     let t0 = Instant::now();
@@ -151,7 +159,9 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         share_observers: share(after.observers, before.observers),
         list_rebuilds: built.sim.list_rebuilds() - rebuilds0,
         subcontact_refreshes: built.sim.subcontact_refreshes() - refreshes0,
-        peak_rss_mb: peak_rss_mb(),
+        peak_rss_mb: peak_loading.max(peak_rss_mb()),
+        peak_rss_stepping_mb: peak_rss_mb(),
+        kb_per_body: peak_rss_mb() * 1024.0 / bodies as f64,
         prepared_state: cached.display().to_string(),
     };
     println!(
@@ -159,6 +169,23 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         serde_json::to_string(&result).map_err(|e| e.to_string())?
     );
     Ok(())
+}
+
+/// Hands the memory freed by the loading back to the system, then restarts the count of the
+/// peak resident memory from the current one (Linux; nothing elsewhere).
+fn reset_peak_rss() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        extern "C" {
+            fn malloc_trim(pad: usize) -> i32;
+        }
+        // SAFETY: glibc's malloc_trim only releases free heap pages; it has no preconditions.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
+    // "5" resets the peak resident set size of the process (proc(5), clear_refs).
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
 /// Peak resident memory of this process (MB), from /proc (0 where unavailable).

@@ -446,31 +446,64 @@ impl ContactTable {
         margins: Margins,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        // Keys first (8 bytes a pair), so that only the old and the new lists coexist.
+        // Keys first (8 bytes a pair); the list is then updated in place, so that a rebuild
+        // never holds two copies of it.
         let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
-        let mut fresh = Vec::with_capacity(keys.len());
-        let old = std::mem::take(&mut self.pairs);
-        let mut old = old.into_iter().peekable();
-        for &(i, j) in &keys {
-            while let Some(o) = old.next_if(|o| (o.i, o.j) < (i, j)) {
-                drop_pair(o, ledger, despawn);
+        // Pairs that remain keep their candidates and histories; the others go.
+        let mut k = 0;
+        self.pairs.retain(|p| {
+            while k < keys.len() && keys[k] < (p.i, p.j) {
+                k += 1;
             }
-            fresh.push(match old.next_if(|o| (o.i, o.j) == (i, j)) {
-                Some(o) => o,
-                None => {
-                    let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
-                    let class = ledger.class(a.material, b.material);
-                    let law = class_law[class].expect("find_pairs keeps pairs with a law");
-                    Pair::new(i, j, class as u16, law, a.support || b.support)
-                }
-            });
+            let keep = k < keys.len() && keys[k] == (p.i, p.j);
+            if !keep {
+                drop_pair(p, ledger, despawn);
+            }
+            keep
+        });
+        // The keys not yet listed, in order.
+        let mut born = Vec::with_capacity(keys.len() - self.pairs.len());
+        let mut old = self.pairs.iter().map(|p| (p.i, p.j)).peekable();
+        for &key in &keys {
+            if old.next_if_eq(&key).is_none() {
+                born.push(key);
+            }
         }
-        for o in old {
-            drop_pair(o, ledger, despawn);
+        // Merge from the back: the kept pairs move up to their final places, the new ones are
+        // written into the gaps. Every pair moves at most once.
+        let kept = self.pairs.len();
+        self.pairs.reserve_exact(born.len());
+        self.pairs
+            .resize_with(kept + born.len(), || Pair::new(0, 0, 0, 0, false));
+        let (mut r, mut q) = (kept, born.len());
+        for w in (0..self.pairs.len()).rev() {
+            if q == 0 {
+                break; // the rest of the kept pairs are already in place
+            }
+            let from_kept = r > 0 && {
+                let p = &self.pairs[r - 1];
+                (p.i, p.j) > born[q - 1]
+            };
+            if from_kept {
+                self.pairs.swap(w, r - 1);
+                r -= 1;
+            } else {
+                let (i, j) = born[q - 1];
+                let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
+                let class = ledger.class(a.material, b.material);
+                let law = class_law[class].expect("find_pairs keeps pairs with a law");
+                self.pairs[w] = Pair::new(i, j, class as u16, law, a.support || b.support);
+                q -= 1;
+            }
         }
+        debug_assert!(self
+            .pairs
+            .windows(2)
+            .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
+        let fresh = &self.pairs;
         // Incidence lists, for the deterministic reduction of forces onto bodies.
         let mut count = vec![0u32; bodies.len() + 1];
-        for p in &fresh {
+        for p in fresh {
             count[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
         }
@@ -485,7 +518,6 @@ impl ContactTable {
             incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
             fill[p.j as usize] += 1;
         }
-        self.pairs = fresh;
         self.incidence_start = count;
         self.incidence = incidence;
         for b in bodies.iter_mut() {
@@ -510,7 +542,7 @@ impl ContactTable {
                     (p.i, p.j) = (i, j);
                     self.pairs.push(p);
                 }
-                _ => drop_pair(p, ledger, despawn),
+                _ => drop_pair(&p, ledger, despawn),
             }
         }
         self.incidence_start.clear();
@@ -540,6 +572,7 @@ impl ContactTable {
             let p = self.pairs.last_mut().expect("pushed above");
             let mut slot = Slot::new(cand);
             (slot.active, slot.point, slot.state) = (true, point, state);
+            p.slots.reserve_exact(1); // most pairs have one or two points: no spare room
             p.slots.push(slot);
             p.active += 1;
         }
@@ -584,7 +617,7 @@ impl ContactTable {
 }
 
 /// Books what a dropped pair still stores as dissipated and collects its entities.
-fn drop_pair(p: Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
+fn drop_pair(p: &Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
     for s in &p.slots {
         ledger.add(
             p.class as usize,
@@ -827,6 +860,8 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
         match touching {
             Some(g) => {
                 if !has {
+                    // Births are rare, and most pairs hold one or two histories: no spare room.
+                    slots.reserve_exact(1);
                     slots.insert(k, Slot::new(c));
                 }
                 let slot = &mut slots[k];
@@ -878,6 +913,9 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     }
     if spent {
         slots.retain(|s| s.active || s.ended || s.entity.is_some());
+        if slots.capacity() > 2 * slots.len() {
+            slots.shrink_to_fit();
+        }
     }
     pair.force = force;
     pair.torque_i = ti;
