@@ -21,7 +21,6 @@ use crate::verlet::{
 };
 use crate::{Real, Rotation, Vector};
 use hecs::Entity;
-use rayon::prelude::*;
 use std::time::{Duration, Instant};
 use talus_geometry::SpheroPolyhedron;
 
@@ -699,7 +698,8 @@ impl Simulation {
         let dt = s.settings.dt;
         let g = s.settings.gravity;
         let t0 = Instant::now();
-        s.bodies.par_iter_mut().for_each(|b| {
+        // First half-kick and drift, world vertices and the list's motion bounds: one pass.
+        let motion = s.feats.move_all(&mut s.bodies, &s.shapes, |b| {
             if b.support {
                 b.pos += b.vel * dt;
                 b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
@@ -720,7 +720,6 @@ impl Simulation {
             b.turned += wm.norm() * dt;
             b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
         });
-        s.feats.pose_all(&s.bodies, &s.shapes);
         s.times.integration += t0.elapsed();
 
         let t1 = Instant::now();
@@ -728,7 +727,7 @@ impl Simulation {
             pair: s.settings.pair_margin,
             subcontact: s.settings.subcontact_margin,
         };
-        if !s.list_valid || ContactTable::level1_stale(&s.bodies, margins.pair) {
+        if !s.list_valid || motion.level1_stale(margins.pair) {
             s.table.rebuild(
                 &mut s.bodies,
                 &s.feats,
@@ -753,20 +752,17 @@ impl Simulation {
             margin: margins.subcontact,
         };
         s.table.evaluate(&ctx, s.ledger.class_count());
-        s.table.reduce_onto(&mut s.bodies);
-        s.table.book(&mut s.ledger);
-        let t3 = Instant::now();
-        s.times.contacts += t3 - t2;
-
-        s.bodies
-            .par_iter_mut()
-            .filter(|b| !b.support)
-            .for_each(|b| {
+        // Forces onto bodies and the second half-kick: one pass.
+        s.table.reduce_onto(&mut s.bodies, |b| {
+            if !b.support {
                 b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
                 b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
-            });
-        s.times.integration += t3.elapsed();
+            }
+        });
+        s.table.book(&mut s.ledger);
+        s.times.contacts += t2.elapsed();
+
         s.steps += 1;
         s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
     }

@@ -65,37 +65,45 @@ impl ShapeEntry {
 }
 
 /// Dynamic state of one body in the solver's dense arrays.
+///
+/// Laid out by use (64-byte lines): the first line holds what the Verlet criteria read for
+/// every pair at every step (position, accumulated rotation, core radius) with the velocity, the
+/// second the rest of what a contact evaluation reads; integration-only fields come last.
 #[derive(Clone, Debug)]
+#[repr(C, align(64))]
 pub(crate) struct BodyState {
     pub pos: Vector,
-    pub rot: Rotation,
-    /// `rot` as a matrix (body to world), kept in step with it.
-    pub rmat: Matrix3,
+    /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
+    /// the rotation between any two instants.
+    pub turned: Real,
+    /// Core radius of the shape (m), copied here for the list criteria.
+    pub core_radius: Real,
     pub vel: Vector,
     /// Angular velocity (rad/s), world frame.
     pub angvel: Vector,
+    pub mass: Real,
+    pub shape: u32,
+    pub material: u16,
+    pub support: bool,
+    pub inv_mass: Real,
+    /// Position (m) and accumulated rotation (rad) at the last level-1 rebuild.
+    pub turned1: Real,
+    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
+    pub support_slack: Real,
+    /// `rot` as a matrix (body to world), kept in step with it.
+    pub rmat: Matrix3,
+    pub rot: Rotation,
+    pub pos1: Vector,
     /// Angular momentum about the centre of mass (kg m^2/s), world frame.
     pub angmom: Vector,
     /// Contact force (N) and torque (N m) of the last evaluation.
     pub force: Vector,
     pub torque: Vector,
-    pub mass: Real,
-    pub inv_mass: Real,
     pub inv_inertia: Vector,
-    pub shape: u32,
-    /// Core radius of the shape (m), copied here for the list criteria.
-    pub core_radius: Real,
-    pub material: u16,
-    pub support: bool,
-    /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
-    /// the rotation between any two instants.
-    pub turned: Real,
-    /// Position (m) and accumulated rotation (rad) at the last level-1 rebuild.
-    pub pos1: Vector,
-    pub turned1: Real,
-    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
-    pub support_slack: Real,
 }
+
+// What every pair reads at every step shares one cache line.
+const _: () = assert!(std::mem::offset_of!(BodyState, vel) + 24 <= 64);
 
 impl BodyState {
     /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and rotation matrix `r`.
@@ -142,8 +150,16 @@ impl Features {
         }
     }
 
-    /// Recomputes the world vertices of all bodies, in parallel by fixed blocks of bodies.
-    pub fn pose_all(&mut self, bodies: &[BodyState], shapes: &[ShapeEntry]) {
+    /// Moves every body with `drift`, then recomputes its world vertices and adds it to the
+    /// bounds on the motion since the last level-1 rebuild: one pass over the bodies, in
+    /// parallel by fixed blocks (each body is handled alone, so the result does not depend on
+    /// the blocks).
+    pub fn move_all(
+        &mut self,
+        bodies: &mut [BodyState],
+        shapes: &[ShapeEntry],
+        drift: impl Fn(&mut BodyState) + Sync,
+    ) -> MotionBounds {
         let bounds: Vec<usize> = (0..bodies.len())
             .step_by(BODY_CHUNK)
             .chain([bodies.len()])
@@ -152,12 +168,14 @@ impl Features {
         let blocks = split_by(&mut self.vertices, bounds.into_iter());
         let offsets = &self.offsets;
         bodies
-            .par_chunks(BODY_CHUNK)
+            .par_chunks_mut(BODY_CHUNK)
             .zip(blocks.into_par_iter())
             .enumerate()
-            .for_each(|(c, (chunk, v))| {
+            .map(|(c, (chunk, v))| {
                 let base = offsets[c * BODY_CHUNK];
-                for (k, b) in chunk.iter().enumerate() {
+                let mut motion = MotionBounds::EMPTY;
+                for (k, b) in chunk.iter_mut().enumerate() {
+                    drift(b);
                     let (o, end) = (offsets[c * BODY_CHUNK + k], offsets[c * BODY_CHUNK + k + 1]);
                     pose_into(
                         &shapes[b.shape as usize].shape,
@@ -165,8 +183,76 @@ impl Features {
                         &b.rmat,
                         &mut v[o - base..end - base],
                     );
+                    motion.add(b);
                 }
-            });
+                motion
+            })
+            .reduce(|| MotionBounds::EMPTY, MotionBounds::merge)
+    }
+}
+
+/// Bounds on how far the bodies have moved since the last level-1 rebuild, gathered body by body
+/// (every operation is a min or a max: exact, in any order).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MotionBounds {
+    /// Bounding box of the free bodies' displacements (m).
+    lo: Vector,
+    hi: Vector,
+    /// Largest rotation of a free body times its core radius (m).
+    turned_most: Real,
+    /// Largest excess (m) of a free body's displacement over its slack to the supports it is
+    /// not paired with.
+    slack_excess: Real,
+    /// Largest displacement of a point of a support (m).
+    support_moved: Real,
+}
+
+impl MotionBounds {
+    const EMPTY: MotionBounds = MotionBounds {
+        lo: Vector::new(Real::INFINITY, Real::INFINITY, Real::INFINITY),
+        hi: Vector::new(Real::NEG_INFINITY, Real::NEG_INFINITY, Real::NEG_INFINITY),
+        turned_most: 0.0,
+        slack_excess: Real::NEG_INFINITY,
+        support_moved: 0.0,
+    };
+
+    #[inline]
+    fn add(&mut self, b: &BodyState) {
+        let d = b.pos - b.pos1;
+        let turned = (b.turned - b.turned1) * b.core_radius;
+        if b.support {
+            self.support_moved = self.support_moved.max(d.norm() + turned);
+        } else {
+            self.lo = self.lo.inf(&d);
+            self.hi = self.hi.sup(&d);
+            self.turned_most = self.turned_most.max(turned);
+            self.slack_excess = self.slack_excess.max(d.norm() - b.support_slack);
+        }
+    }
+
+    fn merge(a: Self, b: Self) -> Self {
+        MotionBounds {
+            lo: a.lo.inf(&b.lo),
+            hi: a.hi.sup(&b.hi),
+            turned_most: a.turned_most.max(b.turned_most),
+            slack_excess: a.slack_excess.max(b.slack_excess),
+            support_moved: a.support_moved.max(b.support_moved),
+        }
+    }
+
+    /// Whether level 1 must be rebuilt: some free body pair may have approached by the pair
+    /// margin (m), or some body may have reached a support it is not paired with.
+    pub fn level1_stale(&self, margin: Real) -> bool {
+        if self.slack_excess + self.support_moved >= 0.0 {
+            return true;
+        }
+        if self.lo.x > self.hi.x {
+            return false; // no free body
+        }
+        // Any two displacements differ by at most the diagonal of their bounding box; a pair may
+        // close by that plus both bodies' rotations (free pairs are listed by the gap of their
+        // core boxes, which turn with the bodies).
+        (self.hi - self.lo).norm() + 2.0 * self.turned_most >= margin
     }
 }
 
@@ -353,8 +439,9 @@ impl ContactTable {
         }
     }
 
-    /// Contact force and torque on each body, summed over its pairs in pair order.
-    pub fn reduce_onto(&self, bodies: &mut [BodyState]) {
+    /// Contact force and torque on each body, summed over its pairs in pair order, then `then`
+    /// applied to the body (in the same pass).
+    pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
         let pairs = &self.pairs;
         let (start, inc) = (&self.incidence_start, &self.incidence);
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
@@ -371,6 +458,7 @@ impl ContactTable {
             }
             body.force = f;
             body.torque = t;
+            then(body);
         });
     }
 
@@ -387,51 +475,6 @@ impl ContactTable {
             .collect::<Vec<_>>()
             .iter()
             .sum()
-    }
-
-    /// Whether level 1 must be rebuilt: some free body pair may have approached by the pair
-    /// margin, or some body may have reached a support it is not paired with.
-    pub fn level1_stale(bodies: &[BodyState], margin: Real) -> bool {
-        let support_moved = bodies
-            .iter()
-            .filter(|b| b.support)
-            .map(|b| (b.pos - b.pos1).norm() + (b.turned - b.turned1) * b.core_radius)
-            .fold(0.0, Real::max);
-        // Per free body: its displacement's bounds, whether it reached its support slack, and
-        // its rotation since the rebuild times its core radius (free pairs are listed by the gap
-        // of their core boxes, which turn with the bodies).
-        let empty = || {
-            (
-                Vector::repeat(Real::INFINITY),
-                Vector::repeat(-Real::INFINITY),
-                false,
-                0.0,
-            )
-        };
-        let (lo, hi, slack_hit, turned_most) = bodies
-            .par_iter()
-            .filter(|b| !b.support)
-            .fold(empty, |(lo, hi, hit, turned), b| {
-                let d = b.pos - b.pos1;
-                (
-                    lo.inf(&d),
-                    hi.sup(&d),
-                    hit || d.norm() + support_moved >= b.support_slack,
-                    Real::max(turned, (b.turned - b.turned1) * b.core_radius),
-                )
-            })
-            .reduce(empty, |a, b| {
-                (a.0.inf(&b.0), a.1.sup(&b.1), a.2 || b.2, a.3.max(b.3))
-            });
-        if slack_hit {
-            return true;
-        }
-        if lo.x > hi.x {
-            return false; // no free body
-        }
-        // Any two displacements differ by at most the diagonal of their bounding box; a pair may
-        // close by that plus both bodies' rotations.
-        (hi - lo).norm() + 2.0 * turned_most >= margin
     }
 
     /// Rebuilds level 1 for the current positions; pairs that remain keep their candidates and
