@@ -41,6 +41,8 @@ struct BenchResult {
     candidate_subcontacts: usize,
     active_subcontacts: usize,
     body_pairs: usize,
+    /// Body pairs without any candidate sub-contact or history (level 1 only).
+    far_pairs: usize,
     /// Candidate evaluations per second (candidates x steps / wall time, end-of-run candidates).
     subcontact_evals_per_s: f64,
     /// Share of the wall time per phase.
@@ -152,6 +154,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         candidate_subcontacts: cands,
         active_subcontacts: active,
         body_pairs: built.sim.pair_count(),
+        far_pairs: built.sim.far_pair_count(),
         subcontact_evals_per_s: cands as f64 * opts.steps as f64 / wall,
         share_list_rebuild: share(after.rebuild, before.rebuild),
         share_contacts: share(after.contacts, before.contacts),

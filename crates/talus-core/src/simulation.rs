@@ -447,6 +447,16 @@ impl Simulation {
         self.solver.table.pairs.len()
     }
 
+    /// Body pairs in the Verlet list with neither a candidate sub-contact within the level-2
+    /// margin nor a history: listed only because their bodies are within the level-1 margin.
+    pub fn far_pair_count(&self) -> usize {
+        let pairs = &self.solver.table.pairs;
+        pairs
+            .iter()
+            .filter(|p| p.cands.is_empty() && p.slots.is_empty())
+            .count()
+    }
+
     /// Critical time step (s) of velocity-Verlet: `2 / omega_max`, where `omega_max` bounds the
     /// fastest contact mode of any free body: four points of the stiffest law in parallel, in
     /// translation (`sqrt(4k/m)`) and in rotation (`sqrt(4k rho^2 / I_min)`, `rho` the body's

@@ -323,7 +323,7 @@ pub(crate) struct Pair {
     pub turned0: [Real; 2],
     /// The level-2 list: feature pairs within the margin at the last refresh, sorted, each with
     /// its gap then. No history, so that the many candidates that never touch cost 16 bytes.
-    pub cands: Vec<Listed>,
+    pub cands: Box<[Listed]>,
     /// The sub-contacts with a history, sorted by candidate: every active one is in `cands`.
     pub slots: Vec<Slot>,
     /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
@@ -344,7 +344,7 @@ impl Pair {
             stale: true,
             rel0: Vector::zeros(),
             turned0: [0.0; 2],
-            cands: Vec::new(),
+            cands: Box::default(),
             slots: Vec::new(),
             force: Vector::zeros(),
             torque_i: Vector::zeros(),
@@ -397,6 +397,8 @@ pub(crate) struct EvalContext<'a> {
 #[derive(Default)]
 struct Scratch {
     geometry: CandidateScratch,
+    /// A refresh's new candidates, before they are stored at their exact size.
+    listed: Vec<Listed>,
     refreshes: u64,
 }
 
@@ -700,14 +702,20 @@ fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
     );
     // Active sub-contacts are within the margin, hence always among the new candidates; the
     // histories in `slots` are untouched.
-    pair.cands.clear();
+    scratch.listed.clear();
     candidates(
         &ctx.feats.view(i, bi, shi),
         &ctx.feats.view(j, bj, shj),
         ctx.margin,
-        &mut pair.cands,
+        &mut scratch.listed,
         &mut scratch.geometry,
     );
+    // Stored at their exact size: a pair's list is read at every step and rewritten rarely.
+    if pair.cands.len() == scratch.listed.len() {
+        pair.cands.copy_from_slice(&scratch.listed);
+    } else {
+        pair.cands = scratch.listed.as_slice().into();
+    }
     pair.rel0 = bi.pos - bj.pos;
     pair.turned0 = [bi.turned, bj.turned];
     pair.stale = false;
