@@ -414,7 +414,7 @@ impl Simulation {
         let s = &self.solver;
         let mut active = std::collections::BTreeSet::new();
         for p in &s.table.pairs {
-            for slot in p.slots.iter().filter(|x| x.active) {
+            for slot in p.slots().iter().filter(|x| x.active) {
                 active.insert((p.i, p.j, slot.cand));
             }
         }
@@ -451,10 +451,7 @@ impl Simulation {
     /// margin nor a history: listed only because their bodies are within the level-1 margin.
     pub fn far_pair_count(&self) -> usize {
         let pairs = &self.solver.table.pairs;
-        pairs
-            .iter()
-            .filter(|p| p.cands.is_empty() && p.slots.is_empty())
-            .count()
+        pairs.iter().filter(|p| p.near.is_none()).count()
     }
 
     /// Critical time step (s) of velocity-Verlet: `2 / omega_max`, where `omega_max` bounds the
@@ -675,11 +672,12 @@ impl Simulation {
             let _ = self.world.despawn(e);
         }
         for p in &mut s.table.pairs {
-            for slot in &mut p.slots {
+            let (body_i, body_j) = (s.order[p.i as usize], s.order[p.j as usize]);
+            for slot in p.slots_mut() {
                 if slot.active {
                     let c = SubContact {
-                        body_i: s.order[p.i as usize],
-                        body_j: s.order[p.j as usize],
+                        body_i,
+                        body_j,
                         candidate: slot.cand,
                         point: slot.point,
                         normal: slot.state.normal,

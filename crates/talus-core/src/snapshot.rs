@@ -187,7 +187,7 @@ impl Simulation {
             .pairs
             .iter()
             .flat_map(|p| {
-                p.slots
+                p.slots()
                     .iter()
                     .filter(|x| x.active)
                     .map(move |x| ContactRecord {

@@ -305,7 +305,9 @@ impl Slot {
     }
 }
 
-/// One body pair of the level-1 list with its level-2 candidates.
+/// One body pair of the level-1 list: 64 bytes, one cache line. Half the pairs of a dense
+/// packing are far pairs (no candidate within the level-2 margin, no history): for them this is
+/// all there is; the others own a [`Near`] part.
 #[derive(Clone, Debug)]
 pub(crate) struct Pair {
     pub i: u32,
@@ -313,14 +315,21 @@ pub(crate) struct Pair {
     /// Material class (see [`EnergyLedger::class`]) and index of its law.
     pub class: u16,
     pub law: u16,
-    pub with_support: bool,
     /// Active sub-contacts at the last evaluation.
     pub active: u16,
+    pub with_support: bool,
     /// The candidates must be refreshed before the next evaluation.
     pub stale: bool,
     /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
     pub rel0: Vector,
     pub turned0: [Real; 2],
+    /// Candidates, histories and forces; `None` for a far pair, whose force is zero.
+    pub near: Option<Box<Near>>,
+}
+
+/// What a pair with candidates or histories holds beyond its identity.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Near {
     /// The level-2 list: feature pairs within the margin at the last refresh, sorted, each with
     /// its gap then. No history, so that the many candidates that never touch cost 16 bytes.
     pub cands: Box<[Listed]>,
@@ -332,6 +341,9 @@ pub(crate) struct Pair {
     pub torque_j: Vector,
 }
 
+// A far pair is one cache line.
+const _: () = assert!(std::mem::size_of::<Pair>() <= 64);
+
 impl Pair {
     fn new(i: u32, j: u32, class: u16, law: u16, with_support: bool) -> Self {
         Pair {
@@ -339,16 +351,29 @@ impl Pair {
             j,
             class,
             law,
-            with_support,
             active: 0,
+            with_support,
             stale: true,
             rel0: Vector::zeros(),
             turned0: [0.0; 2],
-            cands: Box::default(),
-            slots: Vec::new(),
-            force: Vector::zeros(),
-            torque_i: Vector::zeros(),
-            torque_j: Vector::zeros(),
+            near: None,
+        }
+    }
+
+    /// The level-2 candidates (none for a far pair).
+    pub fn cands(&self) -> &[Listed] {
+        self.near.as_ref().map_or(&[], |n| &n.cands)
+    }
+
+    /// The sub-contacts with a history, sorted by candidate (none for a far pair).
+    pub fn slots(&self) -> &[Slot] {
+        self.near.as_ref().map_or(&[], |n| &n.slots)
+    }
+
+    pub fn slots_mut(&mut self) -> &mut [Slot] {
+        match &mut self.near {
+            Some(n) => &mut n.slots,
+            None => &mut [],
         }
     }
 }
@@ -449,7 +474,9 @@ impl ContactTable {
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
             for &e in &inc[start[b] as usize..start[b + 1] as usize] {
-                let p = &pairs[(e >> 1) as usize];
+                let Some(p) = &pairs[(e >> 1) as usize].near else {
+                    continue; // a far pair: no force
+                };
                 if e & 1 == 0 {
                     f += p.force;
                     t += p.torque_i;
@@ -470,7 +497,7 @@ impl ContactTable {
             .par_chunks(PAIR_CHUNK)
             .map(|c| {
                 c.iter()
-                    .flat_map(|p| &p.slots)
+                    .flat_map(|p| p.slots())
                     .map(|s| s.state.stored_normal + s.state.stored_tangential)
                     .sum::<Real>()
             })
@@ -617,8 +644,9 @@ impl ContactTable {
             let p = self.pairs.last_mut().expect("pushed above");
             let mut slot = Slot::new(cand);
             (slot.active, slot.point, slot.state) = (true, point, state);
-            p.slots.reserve_exact(1); // most pairs have one or two points: no spare room
-            p.slots.push(slot);
+            let slots = &mut p.near.get_or_insert_with(Box::default).slots;
+            slots.reserve_exact(1); // most pairs have one or two points: no spare room
+            slots.push(slot);
             p.active += 1;
         }
         self.incidence_start.clear();
@@ -635,7 +663,7 @@ impl ContactTable {
 
     /// Number of candidate and of active sub-contacts.
     pub fn counts(&self) -> (usize, usize) {
-        let c = self.pairs.iter().map(|p| p.cands.len()).sum();
+        let c = self.pairs.iter().map(|p| p.cands().len()).sum();
         let a = self.pairs.iter().map(|p| p.active as usize).sum();
         (c, a)
     }
@@ -643,7 +671,7 @@ impl ContactTable {
     /// Views of the sub-contacts active at, or ended in, the last step.
     pub fn views(&self) -> impl Iterator<Item = SubContactView> + '_ {
         self.pairs.iter().flat_map(move |p| {
-            p.slots
+            p.slots()
                 .iter()
                 .filter(|s| s.active || s.ended)
                 .map(move |s| SubContactView {
@@ -663,7 +691,7 @@ impl ContactTable {
 
 /// Books what a dropped pair still stores as dissipated and collects its entities.
 fn drop_pair(p: &Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
-    for s in &p.slots {
+    for s in p.slots() {
         ledger.add(
             p.class as usize,
             crate::energy::Mechanism::Normal,
@@ -711,10 +739,18 @@ fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
         &mut scratch.geometry,
     );
     // Stored at their exact size: a pair's list is read at every step and rewritten rarely.
-    if pair.cands.len() == scratch.listed.len() {
-        pair.cands.copy_from_slice(&scratch.listed);
-    } else {
-        pair.cands = scratch.listed.as_slice().into();
+    match &mut pair.near {
+        Some(n) if n.cands.len() == scratch.listed.len() => {
+            n.cands.copy_from_slice(&scratch.listed);
+        }
+        Some(n) => n.cands = scratch.listed.as_slice().into(),
+        None if scratch.listed.is_empty() => {} // still a far pair
+        None => {
+            pair.near = Some(Box::new(Near {
+                cands: scratch.listed.as_slice().into(),
+                ..Near::default()
+            }))
+        }
     }
     pair.rel0 = bi.pos - bj.pos;
     pair.turned0 = [bi.turned, bj.turned];
@@ -851,12 +887,11 @@ fn quiet(slot: &mut Slot) -> bool {
 #[inline]
 fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     let mut dissipated = [0.0; 2];
-    if pair.cands.is_empty() && pair.slots.is_empty() {
-        // No history: the last evaluation had no active point and left exact zeros. Most pairs
-        // of a dense packing are such far pairs: not writing them again saves memory traffic.
-        debug_assert!(pair.active == 0 && pair.force == Vector::zeros());
+    let Some(near) = pair.near.as_deref_mut() else {
+        // A far pair: no candidate, no history, no force. Half the pairs of a dense packing.
+        debug_assert!(pair.active == 0);
         return dissipated;
-    }
+    };
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
     let (shi, shj) = (
@@ -884,7 +919,7 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     // Walk the candidates and the (sorted) histories together: `k` is the first history whose
     // candidate is not below the current one. An active history is always among the candidates
     // (it is within the margin); should one not be, it is evaluated all the same.
-    let (cands, slots) = (&pair.cands, &mut pair.slots);
+    let (cands, slots) = (&near.cands, &mut near.slots);
     let (mut a, mut k) = (0, 0);
     let mut spent = false;
     loop {
@@ -968,9 +1003,10 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
             slots.shrink_to_fit();
         }
     }
-    pair.force = force;
-    pair.torque_i = ti;
-    pair.torque_j = tj;
+    (near.force, near.torque_i, near.torque_j) = (force, ti, tj);
     pair.active = active;
+    if near.cands.is_empty() && near.slots.is_empty() {
+        pair.near = None; // a far pair again
+    }
     dissipated
 }
