@@ -361,15 +361,18 @@ impl Pair {
     }
 
     /// The level-2 candidates (none for a far pair).
+    #[inline]
     pub fn cands(&self) -> &[Listed] {
         self.near.as_ref().map_or(&[], |n| &n.cands)
     }
 
     /// The sub-contacts with a history, sorted by candidate (none for a far pair).
+    #[inline]
     pub fn slots(&self) -> &[Slot] {
         self.near.as_ref().map_or(&[], |n| &n.slots)
     }
 
+    #[inline]
     pub fn slots_mut(&mut self) -> &mut [Slot] {
         match &mut self.near {
             Some(n) => &mut n.slots,
@@ -442,7 +445,20 @@ impl ContactTable {
             .zip(self.chunk_energy.par_chunks_mut(classes))
             .map_init(Scratch::default, |scratch, (pairs, energy)| {
                 scratch.refreshes = 0;
-                for pair in pairs.iter_mut() {
+                for k in 0..pairs.len() {
+                    // The walk is latency-bound: ask for what the coming pairs will read (the
+                    // second body, then the near part and its lists) before it is needed.
+                    if let Some(p) = pairs.get(k + 8) {
+                        prefetch(&ctx.bodies[p.j as usize]);
+                        if let Some(n) = &p.near {
+                            prefetch(&**n);
+                        }
+                    }
+                    if let Some(n) = pairs.get(k + 4).and_then(|p| p.near.as_deref()) {
+                        prefetch(n.cands.as_ptr());
+                        prefetch(n.slots.as_ptr());
+                    }
+                    let pair = &mut pairs[k];
                     let mut moved = relative_motion(pair, ctx);
                     if moved >= ctx.margin {
                         refresh(pair, ctx, scratch);
@@ -572,10 +588,12 @@ impl ContactTable {
             .pairs
             .windows(2)
             .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
-        let fresh = &self.pairs;
-        // Incidence lists, for the deterministic reduction of forces onto bodies.
-        let mut count = vec![0u32; bodies.len() + 1];
-        for p in fresh {
+        // Incidence lists, for the deterministic reduction of forces onto bodies (their buffers
+        // reused).
+        let (pairs, count) = (&self.pairs, &mut self.incidence_start);
+        count.clear();
+        count.resize(bodies.len() + 1, 0);
+        for p in pairs {
             count[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
         }
@@ -583,15 +601,14 @@ impl ContactTable {
             count[b + 1] += count[b];
         }
         let mut fill = count.clone();
-        let mut incidence = vec![0u32; 2 * fresh.len()];
-        for (k, p) in fresh.iter().enumerate() {
-            incidence[fill[p.i as usize] as usize] = (k as u32) << 1;
+        self.incidence.clear();
+        self.incidence.resize(2 * pairs.len(), 0);
+        for (k, p) in pairs.iter().enumerate() {
+            self.incidence[fill[p.i as usize] as usize] = (k as u32) << 1;
             fill[p.i as usize] += 1;
-            incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
+            self.incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
             fill[p.j as usize] += 1;
         }
-        self.incidence_start = count;
-        self.incidence = incidence;
         for b in bodies.iter_mut() {
             b.pos1 = b.pos;
             b.turned1 = b.turned;
@@ -670,7 +687,16 @@ impl ContactTable {
 
     /// Views of the sub-contacts active at, or ended in, the last step.
     pub fn views(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        self.pairs.iter().flat_map(move |p| {
+        let pairs = &self.pairs;
+        (0..pairs.len()).flat_map(move |k| {
+            // Observers walk this every step on one thread: prefetch as the evaluation does.
+            if let Some(n) = pairs.get(k + 8).and_then(|p| p.near.as_deref()) {
+                prefetch(n);
+            }
+            if let Some(n) = pairs.get(k + 4).and_then(|p| p.near.as_deref()) {
+                prefetch(n.slots.as_ptr());
+            }
+            let p = &pairs[k];
             p.slots()
                 .iter()
                 .filter(|s| s.active || s.ended)
@@ -704,6 +730,19 @@ fn drop_pair(p: &Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity
         );
         despawn.extend(s.entity);
     }
+}
+
+/// Asks the processor to bring the cache line at `p` closer (a hint: it never faults).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch has no effect on memory or registers and does not fault on any address.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch::<_MM_HINT_T0>(p.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// A bound (m) on how far any core point of one body of `pair` has moved relative to the other
