@@ -45,7 +45,18 @@ pub struct StepView<'a> {
 impl StepView<'_> {
     /// Every sub-contact that was active at this step or ended in it, in the solver's fixed order.
     pub fn sub_contacts(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        self.sim.sub_contact_views()
+        self.sim.table.views()
+    }
+    /// The sub-contacts of [`StepView::sub_contacts`] folded in parallel: `fold` adds one to an
+    /// accumulator started by `init`; one accumulator per fixed block of the solver's order is
+    /// returned, in that order. Merged in that order, the result does not depend on the number
+    /// of threads. For observers that look at every sub-contact at every step.
+    pub fn fold_sub_contacts<T: Send>(
+        &self,
+        init: impl Fn() -> T + Sync,
+        fold: impl Fn(&mut T, SubContactView) + Sync,
+    ) -> Vec<T> {
+        self.sim.table.fold_views(init, fold)
     }
     /// Position of the centre of mass of the body with dense index `i` (m).
     pub fn position(&self, i: u32) -> Vector {

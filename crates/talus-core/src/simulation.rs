@@ -15,7 +15,7 @@
 use crate::components::*;
 use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
-use crate::observer::{Observer, StepView, SubContactView};
+use crate::observer::{Observer, StepView};
 use crate::verlet::{
     BodyState, ContactTable, EvalContext, Features, LawEntry, Margins, ShapeEntry,
 };
@@ -129,9 +129,6 @@ pub(crate) struct Solver {
 }
 
 impl Solver {
-    pub(crate) fn sub_contact_views(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        self.table.views()
-    }
     pub(crate) fn position(&self, i: u32) -> Vector {
         self.bodies[i as usize].pos
     }

@@ -700,18 +700,46 @@ impl ContactTable {
             p.slots()
                 .iter()
                 .filter(|s| s.active || s.ended)
-                .map(move |s| SubContactView {
-                    body_i: p.i,
-                    body_j: p.j,
-                    class: p.class as usize,
-                    with_support: p.with_support,
-                    point: s.point,
-                    normal_force: s.state.normal_force,
-                    dissipated_normal: s.dissipated[0],
-                    dissipated_friction: s.dissipated[1],
-                    ended: s.ended,
-                })
+                .map(move |s| view_of(p, s))
         })
+    }
+
+    /// `fold` applied to the views of [`ContactTable::views`], in parallel over fixed blocks of
+    /// pairs: one accumulator per block (started by `init`), returned in block order, so that
+    /// merging them in that order gives the same result whatever the number of threads.
+    pub fn fold_views<T: Send>(
+        &self,
+        init: impl Fn() -> T + Sync,
+        fold: impl Fn(&mut T, SubContactView) + Sync,
+    ) -> Vec<T> {
+        self.pairs
+            .par_chunks(4 * PAIR_CHUNK)
+            .map(|block| {
+                let mut acc = init();
+                for p in block {
+                    for s in p.slots().iter().filter(|s| s.active || s.ended) {
+                        fold(&mut acc, view_of(p, s));
+                    }
+                }
+                acc
+            })
+            .collect()
+    }
+}
+
+/// What an observer sees of one sub-contact.
+#[inline]
+fn view_of(p: &Pair, s: &Slot) -> SubContactView {
+    SubContactView {
+        body_i: p.i,
+        body_j: p.j,
+        class: p.class as usize,
+        with_support: p.with_support,
+        point: s.point,
+        normal_force: s.state.normal_force,
+        dissipated_normal: s.dissipated[0],
+        dissipated_friction: s.dissipated[1],
+        ended: s.ended,
     }
 }
 

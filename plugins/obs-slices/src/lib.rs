@@ -125,6 +125,24 @@ impl SliceTable {
         row[Self::kind(with_support, true)] += friction;
     }
 
+    /// The same slices, empty.
+    pub fn emptied(&self) -> Self {
+        let mut t = self.clone();
+        t.bins.iter_mut().for_each(|b| *b = [0.0; 4]);
+        (t.below, t.above) = ([0.0; 4], [0.0; 4]);
+        t
+    }
+
+    /// Adds what `other` (the same slices) holds.
+    pub fn merge(&mut self, other: &SliceTable) {
+        let add = |a: &mut [Real; 4], b: &[Real; 4]| a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+        for (a, b) in self.bins.iter_mut().zip(&other.bins) {
+            add(a, b);
+        }
+        add(&mut self.below, &other.below);
+        add(&mut self.above, &other.above);
+    }
+
     /// All rows: below the slices, each slice, above the slices.
     pub fn rows(&self) -> Vec<Slice> {
         let mut v = vec![Slice {
@@ -260,15 +278,24 @@ impl Observer for SlicesObserver {
     }
 
     fn after_step(&mut self, view: &StepView<'_>) {
-        for c in view.sub_contacts() {
-            if c.dissipated_normal != 0.0 || c.dissipated_friction != 0.0 {
-                self.table.add(
-                    c.point.x,
-                    c.with_support,
-                    c.dissipated_normal,
-                    c.dissipated_friction,
-                );
-            }
+        // Every sub-contact at every step: in parallel, one partial table per block of the
+        // solver's order, added in that order (the same sums whatever the number of threads).
+        let empty = self.table.emptied();
+        let parts = view.fold_sub_contacts(
+            || empty.clone(),
+            |t, c| {
+                if c.dissipated_normal != 0.0 || c.dissipated_friction != 0.0 {
+                    t.add(
+                        c.point.x,
+                        c.with_support,
+                        c.dissipated_normal,
+                        c.dissipated_friction,
+                    );
+                }
+            },
+        );
+        for part in &parts {
+            self.table.merge(part);
         }
     }
 
@@ -338,6 +365,32 @@ mod tests {
         assert_eq!(rows[0].energy, [0.0, 0.0, 0.0, 0.5]);
         assert_eq!(rows.last().unwrap().energy, [0.0, 0.25, 0.0, 0.0]);
         assert_eq!(t.totals(), [2.0, 4.25, 3.0, 1.5]);
+    }
+
+    #[test]
+    fn partial_tables_merged_hold_what_one_table_holds() {
+        // The observer books each block of sub-contacts in its own table, then adds them up.
+        let mut whole = SliceTable::new(-1.0, 1.0, 0.25).unwrap();
+        let mut parts = [whole.emptied(), whole.emptied()];
+        let points = [
+            (-1.5, true),
+            (-0.9, false),
+            (0.1, true),
+            (0.3, false),
+            (2.0, true),
+        ];
+        for (k, &(x, support)) in points.iter().enumerate() {
+            let (normal, friction) = (0.5 * k as Real, 0.25 + k as Real);
+            whole.add(x, support, normal, friction);
+            parts[k % 2].add(x, support, normal, friction);
+        }
+        let mut merged = whole.emptied();
+        assert_eq!(merged.totals(), [0.0; 4], "emptied");
+        for p in &parts {
+            merged.merge(p);
+        }
+        // Sums of quarter multiples: exact in any order.
+        assert_eq!(merged, whole);
     }
 
     #[test]
