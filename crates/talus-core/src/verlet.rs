@@ -72,33 +72,40 @@ impl ShapeEntry {
 #[derive(Clone, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct BodyState {
+    /// Position of the centre of mass (m).
     pub pos: Vector,
     /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
     /// the rotation between any two instants.
     pub turned: Real,
     /// Core radius of the shape (m), copied here for the list criteria.
     pub core_radius: Real,
+    /// Velocity of the centre of mass (m/s).
     pub vel: Vector,
     /// Angular velocity (rad/s), world frame.
     pub angvel: Vector,
+    /// Mass (kg); infinite for a support.
     pub mass: Real,
     pub shape: u32,
     pub material: u16,
     pub support: bool,
+    /// 1 / mass (1/kg); 0 for a support.
     pub inv_mass: Real,
-    /// Position (m) and accumulated rotation (rad) at the last level-1 rebuild.
+    /// Accumulated rotation (rad) at the last level-1 rebuild.
     pub turned1: Real,
     /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
     pub support_slack: Real,
     /// `rot` as a matrix (body to world), kept in step with it.
     pub rmat: Matrix3,
+    /// Orientation (body to world).
     pub rot: Rotation,
+    /// Position (m) at the last level-1 rebuild.
     pub pos1: Vector,
     /// Angular momentum about the centre of mass (kg m^2/s), world frame.
     pub angmom: Vector,
     /// Contact force (N) and torque (N m) of the last evaluation.
     pub force: Vector,
     pub torque: Vector,
+    /// Inverse principal moments of inertia (1/(kg m^2)), body frame.
     pub inv_inertia: Vector,
 }
 
