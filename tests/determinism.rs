@@ -21,25 +21,42 @@ fn state_bits(sim: &mut Simulation) -> Vec<u64> {
     bits
 }
 
-/// 256 bricks dropped on a board: enough pairs for several parallel chunks.
-fn heap_256() -> talus_scenario::Built {
-    common::build("heap-50.ron", &[("counts: (5, 2, 5)", "counts: (8, 4, 8)")])
-}
-
 #[test]
 fn one_and_two_threads_give_identical_bits() {
     let run = |threads| {
-        let mut b = heap_256();
+        // 256 bricks dropped on a board (enough pairs for several parallel chunks), with the
+        // slices observer, which folds the sub-contacts in parallel at every step.
+        let mut b = common::build(
+            "heap-50.ron",
+            &[
+                ("counts: (5, 2, 5)", "counts: (8, 4, 8)"),
+                (
+                    "observers: [(name: \"energy\")]",
+                    "observers: [(name: \"slices\", params: (width: 0.05))]",
+                ),
+            ],
+        );
+        let dir =
+            std::env::temp_dir().join(format!("talus-threads-{}-{threads}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
         b.sim.set_threads(threads).unwrap();
-        b.sim.advance(20000, &mut []);
+        for o in &mut b.observers {
+            o.start(&b.sim, &dir).unwrap();
+        }
+        b.sim.advance(20000, &mut b.observers);
+        for o in &mut b.observers {
+            o.finish(&b.sim).unwrap();
+        }
         assert!(
             b.sim.subcontact_counts().1 > 200,
             "the heap is in contact: {:?}",
             b.sim.subcontact_counts()
         );
+        let slices = std::fs::read_to_string(dir.join("slices.csv")).unwrap();
         (
             state_bits(&mut b.sim),
             b.sim.budget().dissipated().to_bits(),
+            slices,
         )
     };
     let one = run(1);
@@ -49,6 +66,16 @@ fn one_and_two_threads_give_identical_bits() {
         "positions, velocities or contact forces differ between 1 and 2 threads"
     );
     assert_eq!(one.1, two.1, "dissipated energy differs");
+    // The slices hold the dissipation (not all zeros) and the same digits.
+    assert!(
+        one.2.lines().skip(1).any(|l| l
+            .split(',')
+            .skip(2)
+            .any(|x| x.parse::<f64>().unwrap() > 0.0)),
+        "no dissipation in the slices:\n{}",
+        one.2
+    );
+    assert_eq!(one.2, two.2, "slices.csv differs between 1 and 2 threads");
 }
 
 #[test]
