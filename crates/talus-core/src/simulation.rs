@@ -110,6 +110,8 @@ pub(crate) struct Solver {
     /// Bodies were added or removed in the world since the arrays were laid out.
     pub structure_dirty: bool,
     pub list_valid: bool,
+    /// Reference displacement (m) of the level-1 criterion: the middle of the last step's.
+    pub motion_centre: Vector,
     pub despawn: Vec<Entity>,
     /// Bodies spawned since the last layout, in spawn order.
     pub spawned: Vec<Entity>,
@@ -183,6 +185,7 @@ impl Simulation {
                 table: ContactTable::default(),
                 structure_dirty: true,
                 list_valid: false,
+                motion_centre: Vector::zeros(),
                 despawn: Vec::new(),
                 spawned: Vec::new(),
                 time_origin: 0.0,
@@ -704,27 +707,29 @@ impl Simulation {
         let g = s.settings.gravity;
         let t0 = Instant::now();
         // First half-kick and drift, world vertices and the list's motion bounds: one pass.
-        let motion = s.feats.move_all(&mut s.bodies, &s.shapes, |b| {
-            if b.support {
+        let motion = s
+            .feats
+            .move_all(&mut s.bodies, &s.shapes, s.motion_centre, |b| {
+                if b.support {
+                    b.pos += b.vel * dt;
+                    b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
+                    b.rmat = matrix(&b.rot);
+                    b.turned += b.angvel.norm() * dt;
+                    return;
+                }
+                b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+                b.angmom += b.torque * (0.5 * dt);
                 b.pos += b.vel * dt;
-                b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
+                // Orientation: turn by the angular velocity at mid-rotation, for second order.
+                let w0 = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
+                let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
+                let wm = BodyState::apply_inv_inertia(&matrix(&mid), &b.inv_inertia, &b.angmom);
+                b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
+                b.rot.renormalize();
                 b.rmat = matrix(&b.rot);
-                b.turned += b.angvel.norm() * dt;
-                return;
-            }
-            b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
-            b.angmom += b.torque * (0.5 * dt);
-            b.pos += b.vel * dt;
-            // Orientation: turn by the angular velocity at mid-rotation, for second order.
-            let w0 = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
-            let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
-            let wm = BodyState::apply_inv_inertia(&matrix(&mid), &b.inv_inertia, &b.angmom);
-            b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
-            b.rot.renormalize();
-            b.rmat = matrix(&b.rot);
-            b.turned += wm.norm() * dt;
-            b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
-        });
+                b.turned += wm.norm() * dt;
+                b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
+            });
         s.times.integration += t0.elapsed();
 
         let t1 = Instant::now();
@@ -732,6 +737,7 @@ impl Simulation {
             pair: s.settings.pair_margin,
             subcontact: s.settings.subcontact_margin,
         };
+        s.motion_centre = motion.middle();
         if !s.list_valid || motion.level1_stale(margins.pair) {
             s.table.rebuild(
                 &mut s.bodies,
@@ -744,6 +750,7 @@ impl Simulation {
             );
             s.list_valid = true;
             s.rebuilds += 1;
+            s.motion_centre = Vector::zeros(); // displacements count from here again
         }
         let t2 = Instant::now();
         s.times.rebuild += t2 - t1;

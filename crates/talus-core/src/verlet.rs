@@ -158,13 +158,15 @@ impl Features {
     }
 
     /// Moves every body with `drift`, then recomputes its world vertices and adds it to the
-    /// bounds on the motion since the last level-1 rebuild: one pass over the bodies, in
-    /// parallel by fixed blocks (each body is handled alone, so the result does not depend on
-    /// the blocks).
+    /// bounds on the motion since the last level-1 rebuild, measured from the reference
+    /// displacement `centre` (m; any value is valid, the closer to the bodies' mean the tighter):
+    /// one pass over the bodies, in parallel by fixed blocks (each body is handled alone, so the
+    /// result does not depend on the blocks).
     pub fn move_all(
         &mut self,
         bodies: &mut [BodyState],
         shapes: &[ShapeEntry],
+        centre: Vector,
         drift: impl Fn(&mut BodyState) + Sync,
     ) -> MotionBounds {
         let bounds: Vec<usize> = (0..bodies.len())
@@ -180,7 +182,7 @@ impl Features {
             .enumerate()
             .map(|(c, (chunk, v))| {
                 let base = offsets[c * BODY_CHUNK];
-                let mut motion = MotionBounds::EMPTY;
+                let mut motion = MotionBounds::new(centre);
                 for (k, b) in chunk.iter_mut().enumerate() {
                     drift(b);
                     let (o, end) = (offsets[c * BODY_CHUNK + k], offsets[c * BODY_CHUNK + k + 1]);
@@ -194,7 +196,7 @@ impl Features {
                 }
                 motion
             })
-            .reduce(|| MotionBounds::EMPTY, MotionBounds::merge)
+            .reduce(|| MotionBounds::new(centre), MotionBounds::merge)
     }
 }
 
@@ -207,6 +209,10 @@ pub(crate) struct MotionBounds {
     hi: Vector,
     /// Largest rotation of a free body times its core radius (m).
     turned_most: Real,
+    /// Reference displacement (m) and the largest, over free bodies, of the distance of a
+    /// displacement to it plus the rotation times the core radius (m): the per-body bound.
+    centre: Vector,
+    reach_most: Real,
     /// Largest excess (m) of a free body's displacement over its slack to the supports it is
     /// not paired with.
     slack_excess: Real,
@@ -215,13 +221,17 @@ pub(crate) struct MotionBounds {
 }
 
 impl MotionBounds {
-    const EMPTY: MotionBounds = MotionBounds {
-        lo: Vector::new(Real::INFINITY, Real::INFINITY, Real::INFINITY),
-        hi: Vector::new(Real::NEG_INFINITY, Real::NEG_INFINITY, Real::NEG_INFINITY),
-        turned_most: 0.0,
-        slack_excess: Real::NEG_INFINITY,
-        support_moved: 0.0,
-    };
+    fn new(centre: Vector) -> Self {
+        MotionBounds {
+            lo: Vector::repeat(Real::INFINITY),
+            hi: Vector::repeat(Real::NEG_INFINITY),
+            turned_most: 0.0,
+            centre,
+            reach_most: 0.0,
+            slack_excess: Real::NEG_INFINITY,
+            support_moved: 0.0,
+        }
+    }
 
     #[inline]
     fn add(&mut self, b: &BodyState) {
@@ -233,6 +243,7 @@ impl MotionBounds {
             self.lo = self.lo.inf(&d);
             self.hi = self.hi.sup(&d);
             self.turned_most = self.turned_most.max(turned);
+            self.reach_most = self.reach_most.max((d - self.centre).norm() + turned);
             self.slack_excess = self.slack_excess.max(d.norm() - b.support_slack);
         }
     }
@@ -242,6 +253,8 @@ impl MotionBounds {
             lo: a.lo.inf(&b.lo),
             hi: a.hi.sup(&b.hi),
             turned_most: a.turned_most.max(b.turned_most),
+            centre: a.centre,
+            reach_most: a.reach_most.max(b.reach_most),
             slack_excess: a.slack_excess.max(b.slack_excess),
             support_moved: a.support_moved.max(b.support_moved),
         }
@@ -256,10 +269,24 @@ impl MotionBounds {
         if self.lo.x > self.hi.x {
             return false; // no free body
         }
-        // Any two displacements differ by at most the diagonal of their bounding box; a pair may
-        // close by that plus both bodies' rotations (free pairs are listed by the gap of their
-        // core boxes, which turn with the bodies).
-        (self.hi - self.lo).norm() + 2.0 * self.turned_most >= margin
+        // Two bounds on how much any free pair may have closed (free pairs are listed by the gap
+        // of their core boxes, which turn with the bodies); either keeps the list valid while
+        // under the margin. Global: any two displacements differ by at most the diagonal of
+        // their bounding box, plus both rotations. Per body: |d_a - d_b| + rotations is at most
+        // the sum of each body's distance to a common centre plus its own rotation, so a fast
+        // spinner that has not moved does not add to the body that moved most.
+        let global = (self.hi - self.lo).norm() + 2.0 * self.turned_most;
+        let per_body = 2.0 * self.reach_most;
+        global.min(per_body) >= margin
+    }
+
+    /// The middle of the displacements' bounding box (m): the reference for the next step.
+    pub fn middle(&self) -> Vector {
+        if self.lo.x > self.hi.x {
+            Vector::zeros()
+        } else {
+            0.5 * (self.lo + self.hi)
+        }
     }
 }
 
