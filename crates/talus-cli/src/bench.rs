@@ -142,6 +142,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .query::<&talus_core::Inertia>()
         .iter()
         .count();
+    let stepping = peak_rss_mb();
     let result = BenchResult {
         bodies,
         steps: opts.steps,
@@ -162,9 +163,9 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         share_observers: share(after.observers, before.observers),
         list_rebuilds: built.sim.list_rebuilds() - rebuilds0,
         subcontact_refreshes: built.sim.subcontact_refreshes() - refreshes0,
-        peak_rss_mb: peak_loading.max(peak_rss_mb()),
-        peak_rss_stepping_mb: peak_rss_mb(),
-        kb_per_body: peak_rss_mb() * 1024.0 / bodies as f64,
+        peak_rss_mb: peak_loading.max(stepping),
+        peak_rss_stepping_mb: stepping,
+        kb_per_body: stepping * 1024.0 / bodies as f64,
         prepared_state: cached.display().to_string(),
     };
     println!(

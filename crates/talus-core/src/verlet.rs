@@ -207,10 +207,8 @@ pub(crate) struct MotionBounds {
     /// Bounding box of the free bodies' displacements (m).
     lo: Vector,
     hi: Vector,
-    /// Largest rotation of a free body times its core radius (m).
-    turned_most: Real,
     /// Reference displacement (m) and the largest, over free bodies, of the distance of a
-    /// displacement to it plus the rotation times the core radius (m): the per-body bound.
+    /// displacement to it plus the rotation times the core radius (m).
     centre: Vector,
     reach_most: Real,
     /// Largest excess (m) of a free body's displacement over its slack to the supports it is
@@ -225,7 +223,6 @@ impl MotionBounds {
         MotionBounds {
             lo: Vector::repeat(Real::INFINITY),
             hi: Vector::repeat(Real::NEG_INFINITY),
-            turned_most: 0.0,
             centre,
             reach_most: 0.0,
             slack_excess: Real::NEG_INFINITY,
@@ -242,7 +239,6 @@ impl MotionBounds {
         } else {
             self.lo = self.lo.inf(&d);
             self.hi = self.hi.sup(&d);
-            self.turned_most = self.turned_most.max(turned);
             self.reach_most = self.reach_most.max((d - self.centre).norm() + turned);
             self.slack_excess = self.slack_excess.max(d.norm() - b.support_slack);
         }
@@ -252,7 +248,6 @@ impl MotionBounds {
         MotionBounds {
             lo: a.lo.inf(&b.lo),
             hi: a.hi.sup(&b.hi),
-            turned_most: a.turned_most.max(b.turned_most),
             centre: a.centre,
             reach_most: a.reach_most.max(b.reach_most),
             slack_excess: a.slack_excess.max(b.slack_excess),
@@ -269,15 +264,13 @@ impl MotionBounds {
         if self.lo.x > self.hi.x {
             return false; // no free body
         }
-        // Two bounds on how much any free pair may have closed (free pairs are listed by the gap
-        // of their core boxes, which turn with the bodies); either keeps the list valid while
-        // under the margin. Global: any two displacements differ by at most the diagonal of
-        // their bounding box, plus both rotations. Per body: |d_a - d_b| + rotations is at most
-        // the sum of each body's distance to a common centre plus its own rotation, so a fast
-        // spinner that has not moved does not add to the body that moved most.
-        let global = (self.hi - self.lo).norm() + 2.0 * self.turned_most;
-        let per_body = 2.0 * self.reach_most;
-        global.min(per_body) >= margin
+        // An unlisted free pair (a, b) had a gap of at least the margin; it has closed by at most
+        // |d_a - d_b| + both rotations times core radii (free pairs are listed by the gap of
+        // their core boxes, which turn with the bodies), which is at most the sum over a and b
+        // of |d - centre| + rotation: twice the largest. A brick spinning in place does not add
+        // to the one that moved most. With the centre at the middle of the displacements this is
+        // never looser than the diagonal of their bounding box plus twice the largest rotation.
+        2.0 * self.reach_most >= margin
     }
 
     /// The middle of the displacements' bounding box (m): the reference for the next step.
@@ -721,16 +714,7 @@ impl ContactTable {
 
     /// Views of the sub-contacts active at, or ended in, the last step.
     pub fn views(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        let pairs = &self.pairs;
-        (0..pairs.len()).flat_map(move |k| {
-            // Observers walk this every step on one thread: prefetch as the evaluation does.
-            if let Some(n) = pairs.get(k + 8).and_then(|p| p.near.as_deref()) {
-                prefetch(n);
-            }
-            if let Some(n) = pairs.get(k + 4).and_then(|p| p.near.as_deref()) {
-                prefetch(n.slots.as_ptr());
-            }
-            let p = &pairs[k];
+        self.pairs.iter().flat_map(move |p| {
             p.slots()
                 .iter()
                 .filter(|s| s.active || s.ended)
