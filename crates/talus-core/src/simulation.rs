@@ -413,8 +413,8 @@ impl Simulation {
         use talus_geometry::contact::all_contacts_brute_force;
         let s = &self.solver;
         let mut active = std::collections::BTreeSet::new();
-        for p in &s.table.pairs {
-            for slot in p.slots().iter().filter(|x| x.active) {
+        for (p, slots) in s.table.pairs_slots() {
+            for slot in slots.iter().filter(|x| x.active) {
                 active.insert((p.i, p.j, slot.cand));
             }
         }
@@ -451,7 +451,7 @@ impl Simulation {
     /// margin nor a history: listed only because their bodies are within the level-1 margin.
     pub fn far_pair_count(&self) -> usize {
         let pairs = &self.solver.table.pairs;
-        pairs.iter().filter(|p| p.near.is_none()).count()
+        pairs.iter().filter(|p| p.is_far()).count()
     }
 
     /// Critical time step (s) of velocity-Verlet: `2 / omega_max`, where `omega_max` bounds the
@@ -671,33 +671,31 @@ impl Simulation {
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
-        for p in &mut s.table.pairs {
-            let (body_i, body_j) = (s.order[p.i as usize], s.order[p.j as usize]);
-            for slot in p.slots_mut() {
-                if slot.active {
-                    let c = SubContact {
-                        body_i,
-                        body_j,
-                        candidate: slot.cand,
-                        point: slot.point,
-                        normal: slot.state.normal,
-                        overlap: slot.state.overlap,
-                        normal_force: slot.state.normal_force,
-                        tangential_force: slot.state.tangential_force,
-                    };
-                    match slot.entity {
-                        Some(e) => {
-                            if let Ok(mut sc) = self.world.get::<&mut SubContact>(e) {
-                                *sc = c;
-                            }
+        let (order, world) = (&s.order, &mut self.world);
+        s.table.for_each_slot_mut(|p, slot| {
+            if slot.active {
+                let c = SubContact {
+                    body_i: order[p.i as usize],
+                    body_j: order[p.j as usize],
+                    candidate: slot.cand,
+                    point: slot.point,
+                    normal: slot.state.normal,
+                    overlap: slot.state.overlap,
+                    normal_force: slot.state.normal_force,
+                    tangential_force: slot.state.tangential_force,
+                };
+                match slot.entity {
+                    Some(e) => {
+                        if let Ok(mut sc) = world.get::<&mut SubContact>(e) {
+                            *sc = c;
                         }
-                        None => slot.entity = Some(self.world.spawn((c,))),
                     }
-                } else if let Some(e) = slot.entity.take() {
-                    let _ = self.world.despawn(e);
+                    None => slot.entity = Some(world.spawn((c,))),
                 }
+            } else if let Some(e) = slot.entity.take() {
+                let _ = world.despawn(e);
             }
-        }
+        });
     }
 
     /// One velocity-Verlet step on the dense arrays.

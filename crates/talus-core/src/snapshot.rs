@@ -184,10 +184,9 @@ impl Simulation {
             .collect();
         let contacts = s
             .table
-            .pairs
-            .iter()
-            .flat_map(|p| {
-                p.slots()
+            .pairs_slots()
+            .flat_map(|(p, slots)| {
+                slots
                     .iter()
                     .filter(|x| x.active)
                     .map(move |x| ContactRecord {

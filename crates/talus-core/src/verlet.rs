@@ -302,7 +302,7 @@ pub(crate) fn split_by<T>(
 }
 
 /// One sub-contact with its history: active, or ended and still mirrored by an entity.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Slot {
     pub cand: Candidate,
     pub active: bool,
@@ -332,9 +332,12 @@ impl Slot {
     }
 }
 
+/// Marks a far pair in [`Pair::near`].
+pub(crate) const FAR: u32 = u32::MAX;
+
 /// One body pair of the level-1 list: 64 bytes, one cache line. Half the pairs of a dense
 /// packing are far pairs (no candidate within the level-2 margin, no history): for them this is
-/// all there is; the others own a [`Near`] part.
+/// all there is; the others have a [`Near`] record in their [`Block`].
 #[derive(Clone, Debug)]
 pub(crate) struct Pair {
     pub i: u32,
@@ -350,25 +353,11 @@ pub(crate) struct Pair {
     /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
     pub rel0: Vector,
     pub turned0: [Real; 2],
-    /// Candidates, histories and forces; `None` for a far pair, whose force is zero.
-    pub near: Option<Box<Near>>,
+    /// Index of the pair's [`Near`] record in its block, or [`FAR`] (zero force).
+    pub near: u32,
 }
 
-/// What a pair with candidates or histories holds beyond its identity.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Near {
-    /// The level-2 list: feature pairs within the margin at the last refresh, sorted, each with
-    /// its gap then. No history, so that the many candidates that never touch cost 16 bytes.
-    pub cands: Box<[Listed]>,
-    /// The sub-contacts with a history, sorted by candidate: every active one is in `cands`.
-    pub slots: Vec<Slot>,
-    /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
-    pub force: Vector,
-    pub torque_i: Vector,
-    pub torque_j: Vector,
-}
-
-// A far pair is one cache line.
+// A pair is one cache line.
 const _: () = assert!(std::mem::size_of::<Pair>() <= 64);
 
 impl Pair {
@@ -383,28 +372,244 @@ impl Pair {
             stale: true,
             rel0: Vector::zeros(),
             turned0: [0.0; 2],
-            near: None,
+            near: FAR,
         }
     }
 
-    /// The level-2 candidates (none for a far pair).
+    /// Neither a candidate nor a history: listed only because the bodies are within the level-1
+    /// margin.
     #[inline]
-    pub fn cands(&self) -> &[Listed] {
-        self.near.as_ref().map_or(&[], |n| &n.cands)
+    pub fn is_far(&self) -> bool {
+        self.near == FAR
+    }
+}
+
+/// A run of entries of one of a block's buffers: `start..start + len`, with room for `cap`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Span {
+    start: u32,
+    len: u16,
+    cap: u16,
+}
+
+impl Span {
+    #[inline]
+    fn range(self) -> std::ops::Range<usize> {
+        self.start as usize..self.start as usize + self.len as usize
+    }
+}
+
+/// What a pair with candidates or histories holds beyond its identity.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Near {
+    /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
+    pub force: Vector,
+    pub torque_i: Vector,
+    pub torque_j: Vector,
+    /// The level-2 list in the block's `cands`: feature pairs within the margin at the last
+    /// refresh, sorted, each with its gap then (no history, so that the many candidates that
+    /// never touch cost 16 bytes).
+    cands: Span,
+    /// The sub-contacts with a history in the block's `slots`, sorted by candidate: every
+    /// active one is among the candidates.
+    slots: Span,
+}
+
+/// The near records, candidates and histories of the pairs of one chunk of [`PAIR_CHUNK`]
+/// pairs, each kind in one buffer, laid out in pair order at every level-1 rebuild: the
+/// evaluation walks them forward (no pointer chasing), and a chunk's evaluation owns its block.
+/// A list that outgrows its room moves to the end of its buffer; the block is compacted when the
+/// entries left behind outnumber the live ones.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Block {
+    near: Vec<Near>,
+    cands: Vec<Listed>,
+    slots: Vec<Slot>,
+    /// Entries of `near`, `cands` and `slots` that no pair refers to any more.
+    dead: [usize; 3],
+}
+
+/// Grows `v` by at least `more` entries, by an eighth of its length at least (amortised appends
+/// without doubling the buffer).
+fn grow<T>(v: &mut Vec<T>, more: usize) {
+    if v.capacity() - v.len() < more {
+        v.reserve_exact(more.max(v.len() / 8));
+    }
+}
+
+fn span_len(n: usize) -> u16 {
+    u16::try_from(n).expect("fewer than 65536 feature pairs per body pair")
+}
+
+impl Block {
+    /// The pair's near record (`None` for a far pair).
+    #[inline]
+    pub fn near(&self, p: &Pair) -> Option<&Near> {
+        self.near.get(p.near as usize)
     }
 
-    /// The sub-contacts with a history, sorted by candidate (none for a far pair).
+    /// The pair's level-2 candidates (none for a far pair).
     #[inline]
-    pub fn slots(&self) -> &[Slot] {
-        self.near.as_ref().map_or(&[], |n| &n.slots)
+    pub fn cands(&self, p: &Pair) -> &[Listed] {
+        self.near(p).map_or(&[], |n| &self.cands[n.cands.range()])
+    }
+
+    /// The pair's sub-contacts with a history, sorted by candidate (none for a far pair).
+    #[inline]
+    pub fn slots(&self, p: &Pair) -> &[Slot] {
+        self.near(p).map_or(&[], |n| &self.slots[n.slots.range()])
     }
 
     #[inline]
-    pub fn slots_mut(&mut self) -> &mut [Slot] {
-        match &mut self.near {
-            Some(n) => &mut n.slots,
+    pub fn slots_mut(&mut self, p: &Pair) -> &mut [Slot] {
+        match self.near.get(p.near as usize) {
+            Some(n) => &mut self.slots[n.slots.range()],
             None => &mut [],
         }
+    }
+
+    /// Appends a near record for `p` holding `cands` and `slots`, each with no spare room.
+    fn push(&mut self, p: &mut Pair, force: [Vector; 3], cands: &[Listed], slots: &[Slot]) {
+        let near = Near {
+            force: force[0],
+            torque_i: force[1],
+            torque_j: force[2],
+            cands: Span {
+                start: self.cands.len() as u32,
+                len: span_len(cands.len()),
+                cap: span_len(cands.len()),
+            },
+            slots: Span {
+                start: self.slots.len() as u32,
+                len: span_len(slots.len()),
+                cap: span_len(slots.len()),
+            },
+        };
+        grow(&mut self.cands, cands.len());
+        self.cands.extend_from_slice(cands);
+        grow(&mut self.slots, slots.len());
+        self.slots.extend_from_slice(slots);
+        grow(&mut self.near, 1);
+        p.near = self.near.len() as u32;
+        self.near.push(near);
+    }
+
+    /// Replaces the pair's candidates by `new` (in place if they fit).
+    fn set_cands(&mut self, p: &mut Pair, new: &[Listed]) {
+        let Some(n) = self.near.get_mut(p.near as usize) else {
+            if !new.is_empty() {
+                self.push(p, [Vector::zeros(); 3], new, &[]);
+            }
+            return;
+        };
+        if new.len() > n.cands.cap as usize {
+            self.dead[1] += n.cands.cap as usize;
+            n.cands.start = self.cands.len() as u32;
+            n.cands.cap = span_len(new.len());
+            grow(&mut self.cands, new.len());
+            self.cands.extend_from_slice(new);
+        } else {
+            let s = n.cands.start as usize;
+            self.cands[s..s + new.len()].copy_from_slice(new);
+        }
+        n.cands.len = span_len(new.len());
+    }
+
+    /// Turns a pair with neither candidate nor history back into a far pair.
+    fn release_if_empty(&mut self, p: &mut Pair) {
+        if let Some(n) = self.near.get(p.near as usize) {
+            if n.cands.len == 0 && n.slots.len == 0 {
+                self.dead[0] += 1;
+                self.dead[1] += n.cands.cap as usize;
+                self.dead[2] += n.slots.cap as usize;
+                p.near = FAR;
+            }
+        }
+    }
+
+    /// Whether the entries left behind outnumber the live ones in some buffer.
+    fn wants_compaction(&self) -> bool {
+        let worth = |dead: usize, len: usize| dead >= 16 && 2 * dead > len;
+        worth(self.dead[0], self.near.len())
+            || worth(self.dead[1], self.cands.len())
+            || worth(self.dead[2], self.slots.len())
+    }
+
+    /// The block laid out anew in the order of `pairs` (its own pairs, whose indices are
+    /// rewritten), without dead entries or spare room.
+    fn compact(&mut self, pairs: &mut [Pair]) {
+        let old = std::mem::take(self);
+        self.reserve_for(pairs.iter().filter_map(|p| old.near(p)));
+        for p in pairs.iter_mut() {
+            if let Some(&n) = old.near(p) {
+                let (c, s) = (&old.cands[n.cands.range()], &old.slots[n.slots.range()]);
+                self.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+            }
+        }
+    }
+
+    /// Reserves exactly the room of the given near records.
+    fn reserve_for<'a>(&mut self, records: impl Iterator<Item = &'a Near>) {
+        let (mut n, mut c, mut s) = (0, 0, 0);
+        for r in records {
+            (n, c, s) = (n + 1, c + r.cands.len as usize, s + r.slots.len as usize);
+        }
+        self.near.reserve_exact(n);
+        self.cands.reserve_exact(c);
+        self.slots.reserve_exact(s);
+    }
+}
+
+/// A pair's histories within its block, as a growable list (the walk of [`eval_pair`]).
+struct SlotList<'a> {
+    buf: &'a mut Vec<Slot>,
+    span: &'a mut Span,
+    /// The block's count of dead history entries.
+    dead: &'a mut usize,
+}
+
+impl SlotList<'_> {
+    #[inline]
+    fn len(&self) -> usize {
+        self.span.len as usize
+    }
+    #[inline]
+    fn get(&self, k: usize) -> Option<&Slot> {
+        (k < self.len()).then(|| &self.buf[self.span.start as usize + k])
+    }
+    #[inline]
+    fn at(&mut self, k: usize) -> &mut Slot {
+        debug_assert!(k < self.len());
+        &mut self.buf[self.span.start as usize + k]
+    }
+    /// Inserts `s` at `k`, moving the list to the end of the buffer if it has no room left.
+    fn insert(&mut self, k: usize, s: Slot) {
+        if self.span.len == self.span.cap {
+            let old = self.span.range();
+            *self.dead += self.span.cap as usize;
+            self.span.start = self.buf.len() as u32;
+            self.span.cap += 1; // births are rare and most pairs hold one or two histories
+            grow(self.buf, self.span.cap as usize);
+            self.buf.extend_from_within(old);
+            self.buf.push(s); // the spare entry, rotated into place below
+        }
+        let start = self.span.start as usize;
+        let end = start + self.len();
+        self.buf[start + k..=end].rotate_right(1);
+        self.buf[start + k] = s;
+        self.span.len += 1;
+    }
+    /// Keeps the histories for which `keep` holds, in order.
+    fn retain(&mut self, keep: impl Fn(&Slot) -> bool) {
+        let start = self.span.start as usize;
+        let mut w = start;
+        for r in start..start + self.len() {
+            if keep(&self.buf[r]) {
+                self.buf.swap(w, r);
+                w += 1;
+            }
+        }
+        self.span.len = span_len(w - start);
     }
 }
 
@@ -428,6 +633,8 @@ pub(crate) struct Margins {
 #[derive(Debug, Default)]
 pub(crate) struct ContactTable {
     pub pairs: Vec<Pair>,
+    /// Block `b` holds the near records of `pairs[b * PAIR_CHUNK..(b + 1) * PAIR_CHUNK]`.
+    pub blocks: Vec<Block>,
     /// Body `b`'s pairs: `incidence[incidence_start[b]..incidence_start[b + 1]]`, each entry
     /// `pair << 1 | (1 if b is the pair's j)`, in increasing pair order.
     pub incidence_start: Vec<u32>,
@@ -436,6 +643,30 @@ pub(crate) struct ContactTable {
     pub chunk_energy: Vec<[Real; 2]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
+}
+
+/// The blocks taken off the pair list while it is reordered: a pair's `near` is then a global
+/// index, and block `b`'s records are numbered from `first[b]` (one more entry, the total).
+struct Detached {
+    blocks: Vec<Block>,
+    first: Vec<u32>,
+}
+
+impl Detached {
+    /// Block and local index of the record with global index `id`.
+    fn locate(&self, id: u32) -> (usize, usize) {
+        let b = self.first.partition_point(|&f| f <= id) - 1;
+        (b, (id - self.first[b]) as usize)
+    }
+
+    /// A detached pair's histories.
+    fn slots(&self, p: &Pair) -> &[Slot] {
+        if p.is_far() {
+            return &[];
+        }
+        let (b, r) = self.locate(p.near);
+        &self.blocks[b].slots[self.blocks[b].near[r].slots.range()]
+    }
 }
 
 /// Everything the contact evaluation reads.
@@ -452,7 +683,7 @@ pub(crate) struct EvalContext<'a> {
 #[derive(Default)]
 struct Scratch {
     geometry: CandidateScratch,
-    /// A refresh's new candidates, before they are stored at their exact size.
+    /// A refresh's new candidates, before they are stored.
     listed: Vec<Listed>,
     refreshes: u64,
 }
@@ -460,41 +691,39 @@ struct Scratch {
 impl ContactTable {
     /// Evaluates every pair (refreshing its candidates first if its bodies moved too much):
     /// forces on the pairs, histories updated, energies booked per chunk and class. Parallel
-    /// over fixed chunks of pairs.
+    /// over fixed chunks of pairs, each with its block.
     pub fn evaluate(&mut self, ctx: &EvalContext, classes: usize) {
         let classes = classes.max(1);
         let n_chunks = self.pairs.len().div_ceil(PAIR_CHUNK);
+        debug_assert_eq!(self.blocks.len(), n_chunks);
         self.chunk_energy.clear();
         self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
         let refreshes: u64 = self
             .pairs
             .par_chunks_mut(PAIR_CHUNK)
+            .zip(self.blocks.par_iter_mut())
             .zip(self.chunk_energy.par_chunks_mut(classes))
-            .map_init(Scratch::default, |scratch, (pairs, energy)| {
+            .map_init(Scratch::default, |scratch, ((pairs, block), energy)| {
                 scratch.refreshes = 0;
                 for k in 0..pairs.len() {
-                    // The walk is latency-bound: ask for what the coming pairs will read (the
-                    // second body, then the near part and its lists) before it is needed.
+                    // The second bodies of the coming pairs are read out of order: ask for them
+                    // before they are needed (the pairs and their block are read in order).
                     if let Some(p) = pairs.get(k + 8) {
                         prefetch(&ctx.bodies[p.j as usize]);
-                        if let Some(n) = &p.near {
-                            prefetch(&**n);
-                        }
-                    }
-                    if let Some(n) = pairs.get(k + 4).and_then(|p| p.near.as_deref()) {
-                        prefetch(n.cands.as_ptr());
-                        prefetch(n.slots.as_ptr());
                     }
                     let pair = &mut pairs[k];
                     let mut moved = relative_motion(pair, ctx);
                     if moved >= ctx.margin {
-                        refresh(pair, ctx, scratch);
+                        refresh(pair, block, ctx, scratch);
                         moved = 0.0;
                     }
-                    let d = eval_pair(pair, ctx, moved);
+                    let d = eval_pair(pair, block, ctx, moved);
                     let e = &mut energy[pair.class as usize];
                     e[0] += d[0];
                     e[1] += d[1];
+                }
+                if block.wants_compaction() {
+                    block.compact(pairs);
                 }
                 scratch.refreshes
             })
@@ -512,20 +741,21 @@ impl ContactTable {
     /// Contact force and torque on each body, summed over its pairs in pair order, then `then`
     /// applied to the body (in the same pass).
     pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
-        let pairs = &self.pairs;
+        let (pairs, blocks) = (&self.pairs, &self.blocks);
         let (start, inc) = (&self.incidence_start, &self.incidence);
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
             for &e in &inc[start[b] as usize..start[b + 1] as usize] {
-                let Some(p) = &pairs[(e >> 1) as usize].near else {
+                let k = (e >> 1) as usize;
+                let Some(n) = blocks[k / PAIR_CHUNK].near(&pairs[k]) else {
                     continue; // a far pair: no force
                 };
                 if e & 1 == 0 {
-                    f += p.force;
-                    t += p.torque_i;
+                    f += n.force;
+                    t += n.torque_i;
                 } else {
-                    f -= p.force;
-                    t += p.torque_j;
+                    f -= n.force;
+                    t += n.torque_j;
                 }
             }
             body.force = f;
@@ -534,19 +764,86 @@ impl ContactTable {
         });
     }
 
+    /// Every pair with its histories, in pair order.
+    pub fn pairs_slots(&self) -> impl Iterator<Item = (&Pair, &[Slot])> + '_ {
+        self.pairs
+            .chunks(PAIR_CHUNK)
+            .zip(&self.blocks)
+            .flat_map(|(ps, b)| ps.iter().map(move |p| (p, b.slots(p))))
+    }
+
+    /// `f` applied to every history with its pair, in pair order.
+    pub fn for_each_slot_mut(&mut self, mut f: impl FnMut(&Pair, &mut Slot)) {
+        for (ps, b) in self.pairs.chunks(PAIR_CHUNK).zip(&mut self.blocks) {
+            for p in ps {
+                for s in b.slots_mut(p) {
+                    f(p, s);
+                }
+            }
+        }
+    }
+
     /// Elastic energy (J) stored in all active sub-contacts.
     pub fn stored_energy(&self) -> Real {
         self.pairs
             .par_chunks(PAIR_CHUNK)
-            .map(|c| {
-                c.iter()
-                    .flat_map(|p| p.slots())
+            .zip(self.blocks.par_iter())
+            .map(|(ps, b)| {
+                ps.iter()
+                    .flat_map(|p| b.slots(p))
                     .map(|s| s.state.stored_normal + s.state.stored_tangential)
                     .sum::<Real>()
             })
             .collect::<Vec<_>>()
             .iter()
             .sum()
+    }
+
+    /// Takes the blocks off the pair list, each pair's `near` made a global index.
+    fn detach(&mut self) -> Detached {
+        let blocks = std::mem::take(&mut self.blocks);
+        let mut first = Vec::with_capacity(blocks.len() + 1);
+        let mut total = 0u32;
+        for b in &blocks {
+            first.push(total);
+            total += b.near.len() as u32;
+        }
+        first.push(total);
+        for (k, p) in self.pairs.iter_mut().enumerate() {
+            if !p.is_far() {
+                p.near += first[k / PAIR_CHUNK];
+            }
+        }
+        Detached { blocks, first }
+    }
+
+    /// Lays the detached records out in new blocks, in the order of the (possibly reordered)
+    /// pair list. The pairs must have kept their relative order: an old block is released as
+    /// soon as the walk has passed it, so that the records are never held twice.
+    fn attach(&mut self, mut old: Detached) {
+        let mut blocks = Vec::with_capacity(self.pairs.len().div_ceil(PAIR_CHUNK));
+        let mut released = 0;
+        for chunk in self.pairs.chunks_mut(PAIR_CHUNK) {
+            let mut block = Block::default();
+            block.reserve_for(chunk.iter().filter(|p| !p.is_far()).map(|p| {
+                let (b, r) = old.locate(p.near);
+                &old.blocks[b].near[r]
+            }));
+            for p in chunk.iter_mut().filter(|p| !p.is_far()) {
+                let (b, r) = old.locate(p.near);
+                debug_assert!(b >= released, "pairs kept their order");
+                while released < b {
+                    old.blocks[released] = Block::default();
+                    released += 1;
+                }
+                let ob = &old.blocks[b];
+                let n = ob.near[r];
+                let (c, s) = (&ob.cands[n.cands.range()], &ob.slots[n.slots.range()]);
+                block.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+            }
+            blocks.push(block);
+        }
+        self.blocks = blocks;
     }
 
     /// Rebuilds level 1 for the current positions; pairs that remain keep their candidates and
@@ -564,6 +861,7 @@ impl ContactTable {
         // Keys first (8 bytes a pair); the list is then updated in place, so that a rebuild
         // never holds two copies of it.
         let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
+        let old = self.detach();
         // Pairs that remain keep their candidates and histories; the others go.
         let mut k = 0;
         self.pairs.retain(|p| {
@@ -572,15 +870,15 @@ impl ContactTable {
             }
             let keep = k < keys.len() && keys[k] == (p.i, p.j);
             if !keep {
-                drop_pair(p, ledger, despawn);
+                drop_pair(p, old.slots(p), ledger, despawn);
             }
             keep
         });
         // The keys not yet listed, in order.
         let mut born = Vec::with_capacity(keys.len() - self.pairs.len());
-        let mut old = self.pairs.iter().map(|p| (p.i, p.j)).peekable();
+        let mut listed = self.pairs.iter().map(|p| (p.i, p.j)).peekable();
         for &key in &keys {
-            if old.next_if_eq(&key).is_none() {
+            if listed.next_if_eq(&key).is_none() {
                 born.push(key);
             }
         }
@@ -615,6 +913,7 @@ impl ContactTable {
             .pairs
             .windows(2)
             .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
+        self.attach(old);
         // Incidence lists, for the deterministic reduction of forces onto bodies (their buffers
         // reused).
         let (pairs, count) = (&self.pairs, &mut self.incidence_start);
@@ -644,23 +943,26 @@ impl ContactTable {
 
     /// Renumbers bodies after a structural change: `map[old] = Some(new)`, or `None` for a removed
     /// body, whose pairs are dropped (their stored energy is booked as dissipated: it is lost
-    /// with the body).
+    /// with the body). Surviving bodies keep their order, so the pairs stay sorted.
     pub fn renumber(
         &mut self,
         map: &[Option<u32>],
         ledger: &mut EnergyLedger,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        let old = std::mem::take(&mut self.pairs);
-        for mut p in old {
-            match (map[p.i as usize], map[p.j as usize]) {
+        let old = self.detach();
+        self.pairs
+            .retain_mut(|p| match (map[p.i as usize], map[p.j as usize]) {
                 (Some(i), Some(j)) => {
                     (p.i, p.j) = (i, j);
-                    self.pairs.push(p);
+                    true
                 }
-                _ => drop_pair(&p, ledger, despawn),
-            }
-        }
+                _ => {
+                    drop_pair(p, old.slots(p), ledger, despawn);
+                    false
+                }
+            });
+        self.attach(old);
         self.incidence_start.clear();
         self.incidence.clear();
     }
@@ -674,25 +976,34 @@ impl ContactTable {
         class_law: &[Option<u16>],
     ) {
         records.sort_by_key(|r| (r.0, r.1, r.2));
-        self.pairs.clear();
+        let mut built: Vec<(Pair, Vec<Slot>)> = Vec::new();
         for (i, j, cand, point, state) in records {
-            if self.pairs.last().is_none_or(|p| (p.i, p.j) != (i, j)) {
+            if built.last().is_none_or(|(p, _)| (p.i, p.j) != (i, j)) {
                 let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
                 let class = ledger.class(a.material, b.material);
                 let Some(law) = class_law[class] else {
                     continue;
                 };
-                self.pairs
-                    .push(Pair::new(i, j, class as u16, law, a.support || b.support));
+                let pair = Pair::new(i, j, class as u16, law, a.support || b.support);
+                built.push((pair, Vec::new()));
             }
-            let p = self.pairs.last_mut().expect("pushed above");
+            let (p, slots) = built.last_mut().expect("pushed above");
             let mut slot = Slot::new(cand);
             (slot.active, slot.point, slot.state) = (true, point, state);
-            let slots = &mut p.near.get_or_insert_with(Box::default).slots;
-            slots.reserve_exact(1); // most pairs have one or two points: no spare room
             slots.push(slot);
             p.active += 1;
         }
+        self.blocks = built
+            .chunks_mut(PAIR_CHUNK)
+            .map(|chunk| {
+                let mut block = Block::default();
+                for (p, slots) in chunk {
+                    block.push(p, [Vector::zeros(); 3], &[], slots);
+                }
+                block
+            })
+            .collect();
+        self.pairs = built.into_iter().map(|(p, _)| p).collect();
         self.incidence_start.clear();
         self.incidence.clear();
     }
@@ -707,23 +1018,25 @@ impl ContactTable {
 
     /// Number of candidate and of active sub-contacts.
     pub fn counts(&self) -> (usize, usize) {
-        let c = self.pairs.iter().map(|p| p.cands().len()).sum();
+        let c = (self.pairs.chunks(PAIR_CHUNK).zip(&self.blocks))
+            .map(|(ps, b)| ps.iter().map(|p| b.cands(p).len()).sum::<usize>())
+            .sum();
         let a = self.pairs.iter().map(|p| p.active as usize).sum();
         (c, a)
     }
 
     /// Views of the sub-contacts active at, or ended in, the last step.
     pub fn views(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        self.pairs.iter().flat_map(move |p| {
-            p.slots()
+        self.pairs_slots().flat_map(move |(p, slots)| {
+            slots
                 .iter()
                 .filter(|s| s.active || s.ended)
                 .map(move |s| view_of(p, s))
         })
     }
 
-    /// `fold` applied to the views of [`ContactTable::views`], in parallel over fixed blocks of
-    /// pairs: one accumulator per block (started by `init`), returned in block order, so that
+    /// `fold` applied to the views of [`ContactTable::views`], in parallel over fixed groups of
+    /// four blocks: one accumulator per group (started by `init`), returned in order, so that
     /// merging them in that order gives the same result whatever the number of threads.
     pub fn fold_views<T: Send>(
         &self,
@@ -732,11 +1045,14 @@ impl ContactTable {
     ) -> Vec<T> {
         self.pairs
             .par_chunks(4 * PAIR_CHUNK)
-            .map(|block| {
+            .zip(self.blocks.par_chunks(4))
+            .map(|(pairs, blocks)| {
                 let mut acc = init();
-                for p in block {
-                    for s in p.slots().iter().filter(|s| s.active || s.ended) {
-                        fold(&mut acc, view_of(p, s));
+                for (ps, b) in pairs.chunks(PAIR_CHUNK).zip(blocks) {
+                    for p in ps {
+                        for s in b.slots(p).iter().filter(|s| s.active || s.ended) {
+                            fold(&mut acc, view_of(p, s));
+                        }
                     }
                 }
                 acc
@@ -761,9 +1077,9 @@ fn view_of(p: &Pair, s: &Slot) -> SubContactView {
     }
 }
 
-/// Books what a dropped pair still stores as dissipated and collects its entities.
-fn drop_pair(p: &Pair, ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
-    for s in p.slots() {
+/// Books what a dropped pair's histories still store as dissipated and collects their entities.
+fn drop_pair(p: &Pair, slots: &[Slot], ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
+    for s in slots {
         ledger.add(
             p.class as usize,
             crate::energy::Mechanism::Normal,
@@ -806,7 +1122,7 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
 }
 
 /// Lists the pair's candidates anew.
-fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
+fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut Scratch) {
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
     let (shi, shj) = (
@@ -823,20 +1139,7 @@ fn refresh(pair: &mut Pair, ctx: &EvalContext, scratch: &mut Scratch) {
         &mut scratch.listed,
         &mut scratch.geometry,
     );
-    // Stored at their exact size: a pair's list is read at every step and rewritten rarely.
-    match &mut pair.near {
-        Some(n) if n.cands.len() == scratch.listed.len() => {
-            n.cands.copy_from_slice(&scratch.listed);
-        }
-        Some(n) => n.cands = scratch.listed.as_slice().into(),
-        None if scratch.listed.is_empty() => {} // still a far pair
-        None => {
-            pair.near = Some(Box::new(Near {
-                cands: scratch.listed.as_slice().into(),
-                ..Near::default()
-            }))
-        }
-    }
+    block.set_cands(pair, &scratch.listed);
     pair.rel0 = bi.pos - bj.pos;
     pair.turned0 = [bi.turned, bj.turned];
     pair.stale = false;
@@ -970,13 +1273,13 @@ fn quiet(slot: &mut Slot) -> bool {
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
 /// friction. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
 #[inline]
-fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
+fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     let mut dissipated = [0.0; 2];
-    let Some(near) = pair.near.as_deref_mut() else {
-        // A far pair: no candidate, no history, no force. Half the pairs of a dense packing.
+    if pair.is_far() {
+        // No candidate, no history, no force: half the pairs of a dense packing.
         debug_assert!(pair.active == 0);
         return dissipated;
-    };
+    }
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
     let (shi, shj) = (
@@ -1004,7 +1307,25 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     // Walk the candidates and the (sorted) histories together: `k` is the first history whose
     // candidate is not below the current one. An active history is always among the candidates
     // (it is within the margin); should one not be, it is evaluated all the same.
-    let (cands, slots) = (&near.cands, &mut near.slots);
+    let Block {
+        near,
+        cands,
+        slots,
+        dead,
+    } = block;
+    let Near {
+        force: force_out,
+        torque_i,
+        torque_j,
+        cands: cand_span,
+        slots: slot_span,
+    } = &mut near[pair.near as usize];
+    let cands = &cands[cand_span.range()];
+    let mut slots = SlotList {
+        buf: slots,
+        span: slot_span,
+        dead: &mut dead[2],
+    };
     let (mut a, mut k) = (0, 0);
     let mut spent = false;
     loop {
@@ -1015,15 +1336,18 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
             }
             (_, Some(h)) if h.active => (h.cand, false),
             (_, Some(_)) => {
-                spent |= quiet(&mut slots[k]);
+                spent |= quiet(slots.at(k));
                 k += 1;
                 continue;
             }
             _ => break, // neither a candidate nor a history left
         };
-        let has = k < slots.len() && slots[k].cand == c;
+        let (has, was_active) = match slots.get(k) {
+            Some(h) if h.cand == c => (true, h.active),
+            _ => (false, false),
+        };
         // An active one is always evaluated: it may end in this step.
-        let touching = if far && !(has && slots[k].active) {
+        let touching = if far && !was_active {
             None
         } else {
             evaluate(&si, &sj, c)
@@ -1031,11 +1355,9 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
         match touching {
             Some(g) => {
                 if !has {
-                    // Births are rare, and most pairs hold one or two histories: no spare room.
-                    slots.reserve_exact(1);
                     slots.insert(k, Slot::new(c));
                 }
-                let slot = &mut slots[k];
+                let slot = slots.at(k);
                 k += 1;
                 let kin = ContactKinematics {
                     overlap: g.overlap,
@@ -1058,11 +1380,11 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
             }
-            None if has && slots[k].active => {
+            None if was_active => {
                 // The identity ended during this step. Its last force acted over the first half of
                 // the step (velocity-Verlet), doing work -1/2 F.v dt on the contact; what it
                 // stored is lost with it.
-                let slot = &mut slots[k];
+                let slot = slots.at(k);
                 k += 1;
                 let st = &slot.state;
                 let v = rel_vel(&slot.point);
@@ -1076,7 +1398,7 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
                 dissipated[1] += slot.dissipated[1];
             }
             None if has => {
-                spent |= quiet(&mut slots[k]);
+                spent |= quiet(slots.at(k));
                 k += 1;
             }
             None => {}
@@ -1084,14 +1406,9 @@ fn eval_pair(pair: &mut Pair, ctx: &EvalContext, moved: Real) -> [Real; 2] {
     }
     if spent {
         slots.retain(|s| s.active || s.ended || s.entity.is_some());
-        if slots.capacity() > 2 * slots.len() {
-            slots.shrink_to_fit();
-        }
     }
-    (near.force, near.torque_i, near.torque_j) = (force, ti, tj);
+    (*force_out, *torque_i, *torque_j) = (force, ti, tj);
     pair.active = active;
-    if near.cands.is_empty() && near.slots.is_empty() {
-        pair.near = None; // a far pair again
-    }
+    block.release_if_empty(pair); // a far pair again if nothing is left
     dissipated
 }
