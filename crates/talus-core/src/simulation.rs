@@ -17,7 +17,7 @@ use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
 use crate::observer::{Observer, StepView};
 use crate::verlet::{
-    BodyState, ContactTable, EvalContext, Features, LawEntry, Margins, ShapeEntry,
+    matrix, BodyState, ContactTable, EvalContext, Features, LawEntry, Margins, ShapeEntry,
 };
 use crate::{Real, Rotation, Vector};
 use hecs::Entity;
@@ -610,16 +610,10 @@ impl Simulation {
             }
             s.table.renumber(&map, &mut s.ledger, &mut s.despawn);
             s.table.invalidate();
-            s.bodies = order
-                .iter()
-                .map(|&e| {
-                    let mut b = body_state(&self.world, e);
-                    b.core_radius = s.shapes[b.shape as usize].core_radius;
-                    b
-                })
-                .collect();
+            s.bodies = order.iter().map(|&e| body_state(&self.world, e)).collect();
             s.order = order;
             s.feats = Features::layout(&s.bodies, &s.shapes);
+            s.table.anchors = s.bodies.iter().map(|b| b.pos).collect();
             s.structure_dirty = false;
             s.list_valid = false;
             s.next_removal = self
@@ -705,29 +699,33 @@ impl Simulation {
         let g = s.settings.gravity;
         let t0 = Instant::now();
         // First half-kick and drift, world vertices and the list's motion bounds: one pass.
-        let motion = s
-            .feats
-            .move_all(&mut s.bodies, &s.shapes, s.motion_centre, |b| {
+        let motion = s.feats.move_all(
+            &mut s.bodies,
+            &s.table.anchors,
+            &s.shapes,
+            s.motion_centre,
+            |b| {
                 if b.support {
                     b.pos += b.vel * dt;
                     b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
-                    b.rmat = matrix(&b.rot);
                     b.turned += b.angvel.norm() * dt;
-                    return;
+                    return b.rmat();
                 }
                 b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
                 b.pos += b.vel * dt;
                 // Orientation: turn by the angular velocity at mid-rotation, for second order.
-                let w0 = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
+                let w0 = BodyState::apply_inv_inertia(&b.rmat(), &b.inv_inertia, &b.angmom);
                 let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
                 let wm = BodyState::apply_inv_inertia(&matrix(&mid), &b.inv_inertia, &b.angmom);
                 b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
                 b.rot.renormalize();
-                b.rmat = matrix(&b.rot);
+                let r = b.rmat();
                 b.turned += wm.norm() * dt;
-                b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
-            });
+                b.angvel = BodyState::apply_inv_inertia(&r, &b.inv_inertia, &b.angmom);
+                r
+            },
+        );
         s.times.integration += t0.elapsed();
 
         let t1 = Instant::now();
@@ -767,7 +765,7 @@ impl Simulation {
             if !b.support {
                 b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
-                b.angvel = BodyState::apply_inv_inertia(&b.rmat, &b.inv_inertia, &b.angmom);
+                b.angvel = BodyState::apply_inv_inertia(&b.rmat(), &b.inv_inertia, &b.angmom);
             }
         });
         s.table.book(&mut s.ledger);
@@ -814,12 +812,6 @@ impl Simulation {
     }
 }
 
-/// The rotation matrix of a unit quaternion.
-#[inline]
-fn matrix(q: &Rotation) -> talus_geometry::math::Matrix3 {
-    q.to_rotation_matrix().into_inner()
-}
-
 fn make_pool(threads: usize) -> Result<rayon::ThreadPool, SimulationError> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -858,7 +850,6 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
     BodyState {
         pos: pose.position,
         rot: pose.orientation,
-        rmat: matrix(&pose.orientation),
         vel: vel.linear,
         angvel: vel.angular,
         angmom,
@@ -870,9 +861,7 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
         shape,
         material,
         support,
-        core_radius: 0.0,
         turned: 0.0,
-        pos1: pose.position,
         turned1: 0.0,
         support_slack: 0.0,
     }

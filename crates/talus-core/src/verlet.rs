@@ -64,11 +64,12 @@ impl ShapeEntry {
     }
 }
 
-/// Dynamic state of one body in the solver's dense arrays.
+/// Dynamic state of one body in the solver's dense arrays: four cache lines.
 ///
-/// Laid out by use (64-byte lines): the first line holds what the Verlet criteria read for
-/// every pair at every step (position, accumulated rotation, core radius) with the velocity, the
-/// second the rest of what a contact evaluation reads; integration-only fields come last.
+/// Laid out by use: the first line holds what the Verlet criteria read for every pair at every
+/// step (position, accumulated rotation, shape) with the velocity, the second the rest of what a
+/// contact evaluation reads; integration-only fields come last. The rotation matrix is not
+/// stored: it is cheaper to compute from the quaternion than to fetch.
 #[derive(Clone, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct BodyState {
@@ -77,40 +78,40 @@ pub(crate) struct BodyState {
     /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
     /// the rotation between any two instants.
     pub turned: Real,
-    /// Core radius of the shape (m), copied here for the list criteria.
-    pub core_radius: Real,
     /// Velocity of the centre of mass (m/s).
     pub vel: Vector,
+    /// Index in the shape table.
+    pub shape: u32,
+    /// Index in the material table.
+    pub material: u16,
+    /// A support (infinite mass, prescribed motion).
+    pub support: bool,
     /// Angular velocity (rad/s), world frame.
     pub angvel: Vector,
+    /// Orientation (body to world).
+    pub rot: Rotation,
     /// Mass (kg); infinite for a support.
     pub mass: Real,
-    pub shape: u32,
-    pub material: u16,
-    pub support: bool,
+    /// Angular momentum about the centre of mass (kg m^2/s), world frame.
+    pub angmom: Vector,
+    /// Contact force (N) of the last evaluation.
+    pub force: Vector,
     /// 1 / mass (1/kg); 0 for a support.
     pub inv_mass: Real,
     /// Accumulated rotation (rad) at the last level-1 rebuild.
     pub turned1: Real,
-    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
-    pub support_slack: Real,
-    /// `rot` as a matrix (body to world), kept in step with it.
-    pub rmat: Matrix3,
-    /// Orientation (body to world).
-    pub rot: Rotation,
-    /// Position (m) at the last level-1 rebuild.
-    pub pos1: Vector,
-    /// Angular momentum about the centre of mass (kg m^2/s), world frame.
-    pub angmom: Vector,
-    /// Contact force (N) and torque (N m) of the last evaluation.
-    pub force: Vector,
+    /// Contact torque (N m) of the last evaluation.
     pub torque: Vector,
     /// Inverse principal moments of inertia (1/(kg m^2)), body frame.
     pub inv_inertia: Vector,
+    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
+    pub support_slack: Real,
 }
 
-// What every pair reads at every step shares one cache line.
-const _: () = assert!(std::mem::offset_of!(BodyState, vel) + 24 <= 64);
+// What every pair reads at every step shares one cache line, what an evaluation reads two.
+const _: () = assert!(std::mem::offset_of!(BodyState, support) < 64);
+const _: () = assert!(std::mem::offset_of!(BodyState, mass) + 8 <= 128);
+const _: () = assert!(std::mem::size_of::<BodyState>() == 256);
 
 impl BodyState {
     /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and rotation matrix `r`.
@@ -118,6 +119,18 @@ impl BodyState {
     pub fn apply_inv_inertia(r: &Matrix3, inv_inertia: &Vector, v: &Vector) -> Vector {
         r * inv_inertia.component_mul(&r.tr_mul(v))
     }
+
+    /// The orientation as a rotation matrix (body to world).
+    #[inline]
+    pub fn rmat(&self) -> Matrix3 {
+        matrix(&self.rot)
+    }
+}
+
+/// The rotation matrix of a unit quaternion.
+#[inline]
+pub(crate) fn matrix(q: &Rotation) -> Matrix3 {
+    q.to_rotation_matrix().into_inner()
 }
 
 /// World-frame vertices of every body, in one flat buffer; body `b` starts at `offsets[b]`.
@@ -152,22 +165,24 @@ impl Features {
         PosedShape {
             shape,
             position: body.pos,
-            rotation: body.rmat,
+            rotation: body.rmat(),
             vertices: &self.vertices[self.offsets[b]..self.offsets[b + 1]],
         }
     }
 
-    /// Moves every body with `drift`, then recomputes its world vertices and adds it to the
-    /// bounds on the motion since the last level-1 rebuild, measured from the reference
-    /// displacement `centre` (m; any value is valid, the closer to the bodies' mean the tighter):
-    /// one pass over the bodies, in parallel by fixed blocks (each body is handled alone, so the
-    /// result does not depend on the blocks).
+    /// Moves every body with `drift` (which returns the new rotation matrix), then recomputes
+    /// its world vertices and adds it to the bounds on the motion since the last level-1 rebuild
+    /// (`anchors`: the positions then), measured from the reference displacement `centre` (m; any
+    /// value is valid, the closer to the bodies' mean the tighter): one pass over the bodies, in
+    /// parallel by fixed blocks (each body is handled alone, so the result does not depend on the
+    /// blocks).
     pub fn move_all(
         &mut self,
         bodies: &mut [BodyState],
+        anchors: &[Vector],
         shapes: &[ShapeEntry],
         centre: Vector,
-        drift: impl Fn(&mut BodyState) + Sync,
+        drift: impl Fn(&mut BodyState) -> Matrix3 + Sync,
     ) -> MotionBounds {
         let bounds: Vec<usize> = (0..bodies.len())
             .step_by(BODY_CHUNK)
@@ -184,15 +199,12 @@ impl Features {
                 let base = offsets[c * BODY_CHUNK];
                 let mut motion = MotionBounds::new(centre);
                 for (k, b) in chunk.iter_mut().enumerate() {
-                    drift(b);
-                    let (o, end) = (offsets[c * BODY_CHUNK + k], offsets[c * BODY_CHUNK + k + 1]);
-                    pose_into(
-                        &shapes[b.shape as usize].shape,
-                        &b.pos,
-                        &b.rmat,
-                        &mut v[o - base..end - base],
-                    );
-                    motion.add(b);
+                    let r = drift(b);
+                    let at = c * BODY_CHUNK + k;
+                    let shape = &shapes[b.shape as usize];
+                    let (o, end) = (offsets[at], offsets[at + 1]);
+                    pose_into(&shape.shape, &b.pos, &r, &mut v[o - base..end - base]);
+                    motion.add(b, &anchors[at], shape.core_radius);
                 }
                 motion
             })
@@ -231,9 +243,9 @@ impl MotionBounds {
     }
 
     #[inline]
-    fn add(&mut self, b: &BodyState) {
-        let d = b.pos - b.pos1;
-        let turned = (b.turned - b.turned1) * b.core_radius;
+    fn add(&mut self, b: &BodyState, anchor: &Vector, core_radius: Real) {
+        let d = b.pos - anchor;
+        let turned = (b.turned - b.turned1) * core_radius;
         if b.support {
             self.support_moved = self.support_moved.max(d.norm() + turned);
         } else {
@@ -635,6 +647,8 @@ pub(crate) struct ContactTable {
     pub pairs: Vec<Pair>,
     /// Block `b` holds the near records of `pairs[b * PAIR_CHUNK..(b + 1) * PAIR_CHUNK]`.
     pub blocks: Vec<Block>,
+    /// Positions of the bodies (m) at the last level-1 rebuild, for its criterion.
+    pub anchors: Vec<Vector>,
     /// Body `b`'s pairs: `incidence[incidence_start[b]..incidence_start[b + 1]]`, each entry
     /// `pair << 1 | (1 if b is the pair's j)`, in increasing pair order.
     pub incidence_start: Vec<u32>,
@@ -935,8 +949,9 @@ impl ContactTable {
             self.incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
             fill[p.j as usize] += 1;
         }
+        self.anchors.clear();
+        self.anchors.extend(bodies.iter().map(|b| b.pos));
         for b in bodies.iter_mut() {
-            b.pos1 = b.pos;
             b.turned1 = b.turned;
         }
     }
@@ -1117,8 +1132,8 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
     }
     let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
     (bi.pos - bj.pos - pair.rel0).norm()
-        + (bi.turned - pair.turned0[0]) * bi.core_radius
-        + (bj.turned - pair.turned0[1]) * bj.core_radius
+        + (bi.turned - pair.turned0[0]) * ctx.shapes[bi.shape as usize].core_radius
+        + (bj.turned - pair.turned0[1]) * ctx.shapes[bj.shape as usize].core_radius
 }
 
 /// Lists the pair's candidates anew.
@@ -1156,7 +1171,8 @@ fn box_gap(a: &BodyState, b: &BodyState, shapes: &[ShapeEntry]) -> Real {
         &shapes[b.shape as usize].shape,
     );
     let ((ca, ha), (cb, hb)) = (sa.core_box(), sb.core_box());
-    let d = (b.pos + b.rmat * cb) - (a.pos + a.rmat * ca);
+    let (ra, rb) = (a.rmat(), b.rmat());
+    let d = (b.pos + rb * cb) - (a.pos + ra * ca);
     let extent = |r: &Matrix3, h: &Vector, axis: &Vector| {
         (0..3)
             .map(|k| h[k] * r.column(k).dot(axis).abs())
@@ -1167,14 +1183,14 @@ fn box_gap(a: &BodyState, b: &BodyState, shapes: &[ShapeEntry]) -> Real {
         let len = axis.norm();
         if len > 1e-9 {
             let u = axis / len;
-            sep = sep.max(d.dot(&u).abs() - extent(&a.rmat, &ha, &u) - extent(&b.rmat, &hb, &u));
+            sep = sep.max(d.dot(&u).abs() - extent(&ra, &ha, &u) - extent(&rb, &hb, &u));
         }
     };
     for k in 0..3 {
-        test(a.rmat.column(k).into_owned());
-        test(b.rmat.column(k).into_owned());
+        test(ra.column(k).into_owned());
+        test(rb.column(k).into_owned());
         for m in 0..3 {
-            test(a.rmat.column(k).cross(&b.rmat.column(m)));
+            test(ra.column(k).cross(&rb.column(m)));
         }
     }
     sep - sa.radius() - sb.radius()
