@@ -347,9 +347,9 @@ impl Slot {
 /// Marks a far pair in [`Pair::near`].
 pub(crate) const FAR: u32 = u32::MAX;
 
-/// One body pair of the level-1 list: 64 bytes, one cache line. Half the pairs of a dense
-/// packing are far pairs (no candidate within the level-2 margin, no history): for them this is
-/// all there is; the others have a [`Near`] record in their [`Block`].
+/// One body pair of the level-1 list: 40 bytes. Half the pairs of a dense packing are far pairs
+/// (no candidate within the level-2 margin, no history): for them this is all there is; the
+/// others have a [`Near`] record in their [`Block`].
 #[derive(Clone, Debug)]
 pub(crate) struct Pair {
     pub i: u32,
@@ -362,15 +362,28 @@ pub(crate) struct Pair {
     pub with_support: bool,
     /// The candidates must be refreshed before the next evaluation.
     pub stale: bool,
-    /// `x_i - x_j` (m) and the bodies' accumulated rotations (rad) at the last refresh.
-    pub rel0: Vector,
-    pub turned0: [Real; 2],
     /// Index of the pair's [`Near`] record in its block, or [`FAR`] (zero force).
     pub near: u32,
+    /// `x_i - x_j` (m) at the last refresh, to single precision: [`relative_motion`] adds the
+    /// rounding error to its bound.
+    pub rel0: [f32; 3],
+    /// The bodies' accumulated rotations (rad) at the last refresh, rounded down: the rotation
+    /// since is never underestimated.
+    pub turned0: [f32; 2],
 }
 
-// A pair is one cache line.
-const _: () = assert!(std::mem::size_of::<Pair>() <= 64);
+const _: () = assert!(std::mem::size_of::<Pair>() == 40);
+
+/// The largest `f32` not above `x`.
+#[inline]
+fn f32_below(x: Real) -> f32 {
+    let f = x as f32;
+    if Real::from(f) > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
 
 impl Pair {
     fn new(i: u32, j: u32, class: u16, law: u16, with_support: bool) -> Self {
@@ -382,7 +395,7 @@ impl Pair {
             active: 0,
             with_support,
             stale: true,
-            rel0: Vector::zeros(),
+            rel0: [0.0; 3],
             turned0: [0.0; 2],
             near: FAR,
         }
@@ -1131,9 +1144,12 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
         return Real::INFINITY;
     }
     let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
-    (bi.pos - bj.pos - pair.rel0).norm()
-        + (bi.turned - pair.turned0[0]) * ctx.shapes[bi.shape as usize].core_radius
-        + (bj.turned - pair.turned0[1]) * ctx.shapes[bj.shape as usize].core_radius
+    let rel0 = Vector::from(pair.rel0.map(Real::from));
+    // Rounding to f32 moved each component by at most 2^-24 of itself; 2^-23 covers this sum.
+    (bi.pos - bj.pos - rel0).norm()
+        + rel0.norm() * 1.2e-7
+        + (bi.turned - Real::from(pair.turned0[0])) * ctx.shapes[bi.shape as usize].core_radius
+        + (bj.turned - Real::from(pair.turned0[1])) * ctx.shapes[bj.shape as usize].core_radius
 }
 
 /// Lists the pair's candidates anew.
@@ -1155,8 +1171,8 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
         &mut scratch.geometry,
     );
     block.set_cands(pair, &scratch.listed);
-    pair.rel0 = bi.pos - bj.pos;
-    pair.turned0 = [bi.turned, bj.turned];
+    pair.rel0 = (bi.pos - bj.pos).map(|x| x as f32).into();
+    pair.turned0 = [f32_below(bi.turned), f32_below(bj.turned)];
     pair.stale = false;
     scratch.refreshes += 1;
 }
