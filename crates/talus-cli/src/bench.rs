@@ -59,6 +59,8 @@ struct BenchResult {
     peak_rss_stepping_mb: f64,
     /// `peak_rss_stepping_mb` per body (KB).
     kb_per_body: f64,
+    /// What the simulation holds, by part, per body (bytes; see `Simulation::memory_use`).
+    bytes_per_body: std::collections::BTreeMap<&'static str, f64>,
     prepared_state: String,
 }
 
@@ -143,6 +145,17 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .iter()
         .count();
     let stepping = peak_rss_mb();
+    if std::env::var("TALUS_DEBUG_MEM").is_ok() {
+        let st = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        for l in st.lines().filter(|l| l.starts_with("VmRSS") || l.starts_with("RssAnon")) {
+            eprintln!("{l}");
+        }
+        reset_peak_rss();
+        let st = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        for l in st.lines().filter(|l| l.starts_with("VmRSS") || l.starts_with("RssAnon")) {
+            eprintln!("after trim {l}");
+        }
+    }
     let result = BenchResult {
         bodies,
         steps: opts.steps,
@@ -166,6 +179,9 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         peak_rss_mb: peak_loading.max(stepping),
         peak_rss_stepping_mb: stepping,
         kb_per_body: stepping * 1024.0 / bodies as f64,
+        bytes_per_body: (built.sim.memory_use().into_iter())
+            .map(|(k, b)| (k, (b as f64 / bodies as f64).round()))
+            .collect(),
         prepared_state: cached.display().to_string(),
     };
     println!(

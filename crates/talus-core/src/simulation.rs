@@ -216,6 +216,25 @@ impl Simulation {
         self.solver.shapes.len()
     }
 
+    /// Makes room in the world for `n` more free bodies at once (the world's storage otherwise
+    /// grows by doubling).
+    pub fn reserve_bodies(&mut self, n: u32) {
+        self.world
+            .reserve::<(Pose, Velocity, Inertia, ShapeRef, Material, ContactForce)>(n);
+    }
+
+    /// Starts from an empty world, its storage released (a restore replaces every entity). The
+    /// solver must already hold no body and no sub-contact.
+    pub(crate) fn fresh_world(&mut self) {
+        let s = &mut self.solver;
+        assert!(s.bodies.is_empty() && s.table.pairs.is_empty());
+        // Handles of the old world mean nothing in the new one.
+        s.despawn.clear();
+        s.spawned.clear();
+        s.structure_dirty = true;
+        self.world = hecs::World::new();
+    }
+
     /// Spawns a free body (a brick) and returns its entity.
     pub fn spawn_body(
         &mut self,
@@ -454,6 +473,41 @@ impl Simulation {
         pairs.iter().filter(|p| p.is_far()).count()
     }
 
+    /// Memory held by the simulation (bytes), by part: the solver's buffers by capacity, and
+    /// the world's components and sub-contact mirrors by their count (a lower bound: the world's
+    /// storage grows by doubling).
+    pub fn memory_use(&self) -> Vec<(&'static str, usize)> {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let s = &self.solver;
+        let [pairs, near, cands, slots, lists] = s.table.memory();
+        let mut ecs_bodies = 0;
+        let mut ecs_subcontacts = 0;
+        for a in self.world.archetypes() {
+            let row: usize = 4 + a
+                .component_types()
+                .map(|t| component_size(t))
+                .sum::<usize>();
+            if a.has::<SubContact>() {
+                ecs_subcontacts += row * a.len() as usize;
+            } else {
+                ecs_bodies += row * a.len() as usize;
+            }
+        }
+        vec![
+            ("body_states", bytes(&s.bodies) + bytes(&s.order)),
+            ("vertices", bytes(&s.feats.vertices) + bytes(&s.feats.offsets)),
+            ("pairs", pairs),
+            ("near_records", near),
+            ("candidates", cands),
+            ("histories", slots),
+            ("incidence_and_anchors", lists),
+            ("world_bodies", ecs_bodies),
+            ("world_subcontacts", ecs_subcontacts),
+        ]
+    }
+
     /// Critical time step (s) of velocity-Verlet: `2 / omega_max`, where `omega_max` bounds the
     /// fastest contact mode of any free body: four points of the stiffest law in parallel, in
     /// translation (`sqrt(4k/m)`) and in rotation (`sqrt(4k rho^2 / I_min)`, `rho` the body's
@@ -662,6 +716,7 @@ impl Simulation {
                 }
             }
         }
+        s.table.drain_orphans(&mut s.despawn);
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
@@ -817,6 +872,26 @@ fn make_pool(threads: usize) -> Result<rayon::ThreadPool, SimulationError> {
         .num_threads(threads)
         .build()
         .map_err(|e| SimulationError::BadSetting(format!("cannot start {threads} threads: {e}")))
+}
+
+/// Size (bytes) of a component type of the world.
+fn component_size(t: std::any::TypeId) -> usize {
+    use std::any::TypeId;
+    use std::mem::size_of;
+    [
+        (TypeId::of::<Pose>(), size_of::<Pose>()),
+        (TypeId::of::<Velocity>(), size_of::<Velocity>()),
+        (TypeId::of::<Inertia>(), size_of::<Inertia>()),
+        (TypeId::of::<Support>(), size_of::<Support>()),
+        (TypeId::of::<Name>(), size_of::<Name>()),
+        (TypeId::of::<ShapeRef>(), size_of::<ShapeRef>()),
+        (TypeId::of::<Material>(), size_of::<Material>()),
+        (TypeId::of::<ContactForce>(), size_of::<ContactForce>()),
+        (TypeId::of::<SubContact>(), size_of::<SubContact>()),
+    ]
+    .iter()
+    .find(|(id, _)| *id == t)
+    .map_or(0, |(_, s)| *s)
 }
 
 /// The solver's view of one entity.

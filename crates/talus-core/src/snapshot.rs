@@ -252,6 +252,9 @@ impl Simulation {
             self.remove(e);
         }
         self.relayout();
+        self.fresh_world();
+        let free = snap.bodies.iter().filter(|b| b.support.is_none()).count();
+        self.reserve_bodies(free as u32);
         let base = self.shape_count() as u32;
         for r in &snap.shapes {
             let shape = r.shape()?;

@@ -326,7 +326,8 @@ pub(crate) struct Slot {
     /// Energy dissipated in the last step (J): normal, friction.
     pub dissipated: [Real; 2],
     /// The ECS entity mirroring this sub-contact, from the first synchronisation while active
-    /// until the first one after it ended.
+    /// until the first one after it ended, or until the history goes (the entity then waits in
+    /// its block's orphans).
     pub entity: Option<hecs::Entity>,
 }
 
@@ -452,6 +453,9 @@ pub(crate) struct Block {
     slots: Vec<Slot>,
     /// Entries of `near`, `cands` and `slots` that no pair refers to any more.
     dead: [usize; 3],
+    /// Mirror entities of sub-contacts whose history is gone, to despawn at the next
+    /// synchronisation.
+    orphans: Vec<hecs::Entity>,
 }
 
 /// Grows `v` by at least `more` entries, by an eighth of its length at least (amortised appends
@@ -563,7 +567,8 @@ impl Block {
     /// The block laid out anew in the order of `pairs` (its own pairs, whose indices are
     /// rewritten), without dead entries or spare room.
     fn compact(&mut self, pairs: &mut [Pair]) {
-        let old = std::mem::take(self);
+        let mut old = std::mem::take(self);
+        self.orphans = std::mem::take(&mut old.orphans);
         self.reserve_for(pairs.iter().filter_map(|p| old.near(p)));
         for p in pairs.iter_mut() {
             if let Some(&n) = old.near(p) {
@@ -826,9 +831,13 @@ impl ContactTable {
             .sum()
     }
 
-    /// Takes the blocks off the pair list, each pair's `near` made a global index.
-    fn detach(&mut self) -> Detached {
-        let blocks = std::mem::take(&mut self.blocks);
+    /// Takes the blocks off the pair list, each pair's `near` made a global index; their
+    /// orphaned mirror entities go to `despawn`.
+    fn detach(&mut self, despawn: &mut Vec<hecs::Entity>) -> Detached {
+        let mut blocks = std::mem::take(&mut self.blocks);
+        for b in &mut blocks {
+            despawn.append(&mut b.orphans);
+        }
         let mut first = Vec::with_capacity(blocks.len() + 1);
         let mut total = 0u32;
         for b in &blocks {
@@ -888,7 +897,7 @@ impl ContactTable {
         // Keys first (8 bytes a pair); the list is then updated in place, so that a rebuild
         // never holds two copies of it.
         let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
-        let old = self.detach();
+        let old = self.detach(despawn);
         // Pairs that remain keep their candidates and histories; the others go.
         let mut k = 0;
         self.pairs.retain(|p| {
@@ -978,7 +987,7 @@ impl ContactTable {
         ledger: &mut EnergyLedger,
         despawn: &mut Vec<hecs::Entity>,
     ) {
-        let old = self.detach();
+        let old = self.detach(despawn);
         self.pairs
             .retain_mut(|p| match (map[p.i as usize], map[p.j as usize]) {
                 (Some(i), Some(j)) => {
@@ -1041,6 +1050,50 @@ impl ContactTable {
     pub fn invalidate(&mut self) {
         for p in &mut self.pairs {
             p.stale = true;
+        }
+    }
+
+    /// Bytes held by the table's buffers (by capacity): pairs, near records, candidates,
+    /// histories, the rest (incidence lists, rebuild positions, chunk energies).
+    pub fn memory(&self) -> [usize; 5] {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let mut m = [bytes(&self.pairs), 0, 0, 0, 0];
+        for b in &self.blocks {
+            m[1] += bytes(&b.near);
+            m[2] += bytes(&b.cands);
+            m[3] += bytes(&b.slots);
+        }
+        if std::env::var("TALUS_DEBUG_MEM").is_ok() {
+            let (mut n, mut c, mut sl, mut nc, mut cc, mut sc, mut spare) = (0, 0, 0, 0, 0, 0, 0);
+            for (ps, b) in self.pairs.chunks(PAIR_CHUNK).zip(&self.blocks) {
+                for p in ps {
+                    if let Some(r) = b.near(p) {
+                        n += 1;
+                        c += r.cands.len as usize;
+                        sl += r.slots.len as usize;
+                        spare += (r.slots.cap - r.slots.len) as usize;
+                    }
+                }
+                nc += b.near.capacity();
+                cc += b.cands.capacity();
+                sc += b.slots.capacity();
+            }
+            eprintln!("live near {n} cap {nc}; cands {c} cap {cc}; slots {sl} cap {sc} spare {spare}");
+        }
+        m[4] = bytes(&self.blocks)
+            + bytes(&self.anchors)
+            + bytes(&self.incidence_start)
+            + bytes(&self.incidence)
+            + bytes(&self.chunk_energy);
+        m
+    }
+
+    /// Moves the mirror entities of sub-contacts whose history is gone to `despawn`.
+    pub fn drain_orphans(&mut self, despawn: &mut Vec<hecs::Entity>) {
+        for b in &mut self.blocks {
+            despawn.append(&mut b.orphans);
         }
     }
 
@@ -1292,13 +1345,14 @@ fn find_pairs(
     pairs
 }
 
-/// Clears what an inactive history reported for the last step; true if nothing holds it any
-/// more (not active, not just ended, not mirrored), so that it can go.
+/// Clears what an inactive history reported for the last step, its mirror entity left in
+/// `orphans`: the history can go.
 #[inline]
-fn quiet(slot: &mut Slot) -> bool {
+fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) -> bool {
     slot.ended = false;
     slot.dissipated = [0.0; 2];
-    slot.entity.is_none()
+    orphans.extend(slot.entity.take());
+    true
 }
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
@@ -1344,6 +1398,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         cands,
         slots,
         dead,
+        orphans,
     } = block;
     let Near {
         force: force_out,
@@ -1368,7 +1423,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
             }
             (_, Some(h)) if h.active => (h.cand, false),
             (_, Some(_)) => {
-                spent |= quiet(slots.at(k));
+                spent |= quiet(slots.at(k), orphans);
                 k += 1;
                 continue;
             }
@@ -1430,14 +1485,14 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 dissipated[1] += slot.dissipated[1];
             }
             None if has => {
-                spent |= quiet(slots.at(k));
+                spent |= quiet(slots.at(k), orphans);
                 k += 1;
             }
             None => {}
         }
     }
     if spent {
-        slots.retain(|s| s.active || s.ended || s.entity.is_some());
+        slots.retain(|s| s.active || s.ended);
     }
     (*force_out, *torque_i, *torque_j) = (force, ti, tj);
     pair.active = active;

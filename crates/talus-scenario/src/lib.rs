@@ -453,6 +453,8 @@ impl Loaded {
                     let mut rng = random_orientation_seed.map(rng::SplitMix64::new);
                     let max = limit.unwrap_or(u32::MAX) as u64;
                     let mut placed = 0u64;
+                    let sites = counts.iter().map(|&c| c as u64).product::<u64>();
+                    sim.reserve_bodies(sites.min(max).min(u32::MAX as u64) as u32);
                     // Layer by layer along the lattice's second axis, so that a `limit` leaves the
                     // last layer partly filled.
                     'sites: for b in 0..counts[1] {
