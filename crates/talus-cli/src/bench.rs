@@ -145,17 +145,6 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .iter()
         .count();
     let stepping = peak_rss_mb();
-    if std::env::var("TALUS_DEBUG_MEM").is_ok() {
-        let st = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-        for l in st.lines().filter(|l| l.starts_with("VmRSS") || l.starts_with("RssAnon")) {
-            eprintln!("{l}");
-        }
-        reset_peak_rss();
-        let st = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-        for l in st.lines().filter(|l| l.starts_with("VmRSS") || l.starts_with("RssAnon")) {
-            eprintln!("after trim {l}");
-        }
-    }
     let result = BenchResult {
         bodies,
         steps: opts.steps,

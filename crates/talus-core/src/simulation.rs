@@ -497,7 +497,10 @@ impl Simulation {
         }
         vec![
             ("body_states", bytes(&s.bodies) + bytes(&s.order)),
-            ("vertices", bytes(&s.feats.vertices) + bytes(&s.feats.offsets)),
+            (
+                "vertices",
+                bytes(&s.feats.vertices) + bytes(&s.feats.offsets),
+            ),
             ("pairs", pairs),
             ("near_records", near),
             ("candidates", cands),

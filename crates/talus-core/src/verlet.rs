@@ -33,6 +33,8 @@ use talus_geometry::{Candidate, CandidateScratch, Listed, PosedShape, SpheroPoly
 pub(crate) const PAIR_CHUNK: usize = 256;
 /// Bodies per parallel work item of the integration.
 pub(crate) const BODY_CHUNK: usize = 64;
+/// Bodies per parallel work item of the level-1 search.
+const FIND_CHUNK: usize = 512;
 
 /// A shape with what the solver derives from it once.
 #[derive(Debug)]
@@ -1065,23 +1067,6 @@ impl ContactTable {
             m[2] += bytes(&b.cands);
             m[3] += bytes(&b.slots);
         }
-        if std::env::var("TALUS_DEBUG_MEM").is_ok() {
-            let (mut n, mut c, mut sl, mut nc, mut cc, mut sc, mut spare) = (0, 0, 0, 0, 0, 0, 0);
-            for (ps, b) in self.pairs.chunks(PAIR_CHUNK).zip(&self.blocks) {
-                for p in ps {
-                    if let Some(r) = b.near(p) {
-                        n += 1;
-                        c += r.cands.len as usize;
-                        sl += r.slots.len as usize;
-                        spare += (r.slots.cap - r.slots.len) as usize;
-                    }
-                }
-                nc += b.near.capacity();
-                cc += b.cands.capacity();
-                sc += b.slots.capacity();
-            }
-            eprintln!("live near {n} cap {nc}; cands {c} cap {cc}; slots {sl} cap {sc} spare {spare}");
-        }
         m[4] = bytes(&self.blocks)
             + bytes(&self.anchors)
             + bytes(&self.incidence_start)
@@ -1295,51 +1280,59 @@ fn find_pairs(
         class_law[ledger.class(bodies[a].material, bodies[b].material)]?;
         Some((a as u32, b as u32))
     };
-    let found: Vec<(Vec<(u32, u32)>, Real)> = free
-        .par_iter()
-        .map(|&i| {
-            let bi = &bodies[i];
-            let (cx, cy, cz) = key(&bi.pos);
-            let mut out = Vec::new();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let k = (cx + dx, cy + dy, cz + dz);
-                        let lo = keyed.partition_point(|e| e.0 < k);
-                        for &(kk, j) in &keyed[lo..] {
-                            if kk != k {
-                                break;
-                            }
-                            let bj = &bodies[j];
-                            if j > i
-                                && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin
-                                && box_gap(bi, bj, shapes) < margin
-                            {
-                                out.extend(make(i, j));
-                            }
+    // The pairs of free body `i`, appended to `out`, and its slack to the supports (m).
+    let find_for = |i: usize, out: &mut Vec<(u32, u32)>| -> Real {
+        let bi = &bodies[i];
+        let (cx, cy, cz) = key(&bi.pos);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let k = (cx + dx, cy + dy, cz + dz);
+                    let lo = keyed.partition_point(|e| e.0 < k);
+                    for &(kk, j) in &keyed[lo..] {
+                        if kk != k {
+                            break;
+                        }
+                        let bj = &bodies[j];
+                        if j > i
+                            && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin
+                            && box_gap(bi, bj, shapes) < margin
+                        {
+                            out.extend(make(i, j));
                         }
                     }
                 }
             }
-            let mut slack = Real::INFINITY;
-            for &s in &supports {
-                let ss = &shapes[bodies[s].shape as usize].shape;
-                let gap = point_core_distance(&bi.pos, &feats.view(s, &bodies[s], ss))
-                    - reach(bi)
-                    - ss.radius();
-                if gap < margin {
-                    out.extend(make(i, s));
-                } else {
-                    slack = slack.min(gap);
-                }
+        }
+        let mut slack = Real::INFINITY;
+        for &s in &supports {
+            let ss = &shapes[bodies[s].shape as usize].shape;
+            let gap = point_core_distance(&bi.pos, &feats.view(s, &bodies[s], ss))
+                - reach(bi)
+                - ss.radius();
+            if gap < margin {
+                out.extend(make(i, s));
+            } else {
+                slack = slack.min(gap);
             }
-            (out, slack)
+        }
+        slack
+    };
+    // One list per task of bodies, not one per body: a rebuild leaves few holes in the heap.
+    let found: Vec<(Vec<(u32, u32)>, Vec<Real>)> = free
+        .par_chunks(FIND_CHUNK)
+        .map(|task| {
+            let mut out = Vec::new();
+            let slacks = task.iter().map(|&i| find_for(i, &mut out)).collect();
+            (out, slacks)
         })
         .collect();
     let mut pairs = Vec::with_capacity(found.iter().map(|(p, _)| p.len()).sum());
-    for (&i, (p, slack)) in free.iter().zip(found) {
+    for (task, (p, slacks)) in free.chunks(FIND_CHUNK).zip(found) {
         pairs.extend(p);
-        bodies[i].support_slack = slack;
+        for (&i, slack) in task.iter().zip(slacks) {
+            bodies[i].support_slack = slack;
+        }
     }
     pairs.sort_unstable();
     pairs
