@@ -485,10 +485,7 @@ impl Simulation {
         let mut ecs_bodies = 0;
         let mut ecs_subcontacts = 0;
         for a in self.world.archetypes() {
-            let row: usize = 4 + a
-                .component_types()
-                .map(|t| component_size(t))
-                .sum::<usize>();
+            let row: usize = 4 + a.component_types().map(component_size).sum::<usize>();
             if a.has::<SubContact>() {
                 ecs_subcontacts += row * a.len() as usize;
             } else {

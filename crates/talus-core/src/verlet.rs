@@ -1319,7 +1319,8 @@ fn find_pairs(
         slack
     };
     // One list per task of bodies, not one per body: a rebuild leaves few holes in the heap.
-    let found: Vec<(Vec<(u32, u32)>, Vec<Real>)> = free
+    type Found = (Vec<(u32, u32)>, Vec<Real>); // a task's pairs, and its bodies' slacks
+    let found: Vec<Found> = free
         .par_chunks(FIND_CHUNK)
         .map(|task| {
             let mut out = Vec::new();
@@ -1491,4 +1492,135 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
     dissipated
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use talus_geometry::SubContactKind;
+
+    fn cand(f: u32) -> Candidate {
+        Candidate {
+            kind: SubContactKind::VertexFace,
+            feature_i: f,
+            feature_j: 0,
+        }
+    }
+
+    fn listed(fs: &[u32]) -> Vec<Listed> {
+        fs.iter()
+            .map(|&f| Listed {
+                candidate: cand(f),
+                gap: f as f32,
+            })
+            .collect()
+    }
+
+    fn features(b: &Block, p: &Pair) -> (Vec<u32>, Vec<u32>) {
+        (
+            b.cands(p).iter().map(|l| l.candidate.feature_i).collect(),
+            b.slots(p).iter().map(|s| s.cand.feature_i).collect(),
+        )
+    }
+
+    /// Inserts a history at `k` in the pair's list, as the evaluation does.
+    fn insert(b: &mut Block, p: &Pair, k: usize, f: u32) {
+        let Block {
+            near, slots, dead, ..
+        } = b;
+        let mut list = SlotList {
+            buf: slots,
+            span: &mut near[p.near as usize].slots,
+            dead: &mut dead[2],
+        };
+        list.insert(k, Slot::new(cand(f)));
+    }
+
+    #[test]
+    fn lists_grow_move_and_compact_without_losing_entries() {
+        let mut pairs: Vec<Pair> = (0..3).map(|k| Pair::new(k, k + 1, 0, 0, false)).collect();
+        let mut b = Block::default();
+        b.set_cands(&mut pairs[0], &listed(&[1, 2]));
+        b.set_cands(&mut pairs[1], &listed(&[5]));
+        b.set_cands(&mut pairs[2], &[]); // stays a far pair
+        assert!(pairs[2].is_far() && b.near.len() == 2);
+        // Growing past its room moves a list to the end of the buffer; shrinking stays in place.
+        b.set_cands(&mut pairs[0], &listed(&[1, 2, 3]));
+        assert_eq!(b.dead[1], 2);
+        b.set_cands(&mut pairs[1], &[]);
+        assert_eq!(features(&b, &pairs[0]).0, [1, 2, 3]);
+        assert!(b.cands(&pairs[1]).is_empty());
+        // Histories inserted in order, the list moving when full.
+        insert(&mut b, &pairs[0], 0, 2);
+        insert(&mut b, &pairs[0], 0, 1);
+        insert(&mut b, &pairs[0], 2, 3);
+        insert(&mut b, &pairs[1], 0, 5);
+        assert_eq!(features(&b, &pairs[0]).1, [1, 2, 3]);
+        assert_eq!(features(&b, &pairs[1]).1, [5]);
+        assert_eq!(b.dead[2], 1 + 2); // pair 0's lists of room 1 and 2 were left behind
+                                      // Pair 1 has no candidate and, once its history goes, nothing: it is a far pair again.
+        let Block {
+            near, slots, dead, ..
+        } = &mut b;
+        SlotList {
+            buf: slots,
+            span: &mut near[pairs[1].near as usize].slots,
+            dead: &mut dead[2],
+        }
+        .retain(|s| s.cand.feature_i != 5);
+        b.release_if_empty(&mut pairs[1]);
+        assert!(pairs[1].is_far());
+        // Compaction keeps every live entry, in pair order, with no spare room.
+        let before: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
+        b.compact(&mut pairs);
+        let after: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
+        assert_eq!(before, after);
+        assert_eq!((b.near.len(), b.cands.len(), b.slots.len()), (1, 3, 3));
+        assert_eq!(b.dead, [0; 3]);
+    }
+
+    #[test]
+    fn relaying_the_blocks_follows_the_pairs() {
+        // Three chunks' worth of pairs, each with one candidate naming it.
+        let n = 3 * PAIR_CHUNK;
+        let mut table = ContactTable {
+            pairs: (0..n as u32)
+                .map(|k| Pair::new(k, n as u32, 0, 0, false))
+                .collect(),
+            ..ContactTable::default()
+        };
+        for (ps, k) in table.pairs.chunks_mut(PAIR_CHUNK).zip(0..) {
+            let mut b = Block::default();
+            for (p, m) in ps.iter_mut().zip(0..) {
+                if !(k * PAIR_CHUNK + m).is_multiple_of(3) {
+                    b.set_cands(p, &listed(&[(k * PAIR_CHUNK + m) as u32]));
+                }
+            }
+            table.blocks.push(b);
+        }
+        // Every other pair leaves; the survivors move up across block boundaries.
+        let mut despawn = Vec::new();
+        let old = table.detach(&mut despawn);
+        table.pairs.retain(|p| p.i.is_multiple_of(2));
+        table.attach(old);
+        assert_eq!(table.blocks.len(), table.pairs.len().div_ceil(PAIR_CHUNK));
+        for (ps, b) in table.pairs.chunks(PAIR_CHUNK).zip(&table.blocks) {
+            for p in ps {
+                let expect: Vec<u32> = if p.i.is_multiple_of(3) {
+                    vec![]
+                } else {
+                    vec![p.i]
+                };
+                assert_eq!(features(b, p).0, expect, "pair {}", p.i);
+            }
+        }
+    }
+
+    #[test]
+    fn rounding_down_to_single_precision() {
+        for x in [0.0, 1.0, 0.1, 1.0 / 3.0, 12345.678901, 1e-30, -0.7] {
+            let f = f32_below(x);
+            assert!(Real::from(f) <= x && Real::from(f.next_up()) > x, "{x}");
+        }
+    }
 }
