@@ -183,16 +183,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
 /// Hands the memory freed by the loading back to the system, then restarts the count of the
 /// peak resident memory from the current one (Linux; nothing elsewhere).
 fn reset_peak_rss() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        extern "C" {
-            fn malloc_trim(pad: usize) -> i32;
-        }
-        // SAFETY: glibc's malloc_trim only releases free heap pages; it has no preconditions.
-        unsafe {
-            malloc_trim(0);
-        }
-    }
+    crate::release_freed_memory();
     // "5" resets the peak resident set size of the process (proc(5), clear_refs).
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }

@@ -1015,34 +1015,40 @@ impl ContactTable {
         class_law: &[Option<u16>],
     ) {
         records.sort_by_key(|r| (r.0, r.1, r.2));
-        let mut built: Vec<(Pair, Vec<Slot>)> = Vec::new();
-        for (i, j, cand, point, state) in records {
-            if built.last().is_none_or(|(p, _)| (p.i, p.j) != (i, j)) {
-                let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
-                let class = ledger.class(a.material, b.material);
-                let Some(law) = class_law[class] else {
-                    continue;
-                };
-                let pair = Pair::new(i, j, class as u16, law, a.support || b.support);
-                built.push((pair, Vec::new()));
+        // The pairs, each with the range of its records (those of a class without law dropped).
+        self.pairs.clear();
+        let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
+        for (k, r) in records.iter().enumerate() {
+            if let Some(p) = self.pairs.last_mut().filter(|p| (p.i, p.j) == (r.0, r.1)) {
+                p.active += 1;
+                ranges.last_mut().expect("one per pair").end = k + 1;
+                continue;
             }
-            let (p, slots) = built.last_mut().expect("pushed above");
-            let mut slot = Slot::new(cand);
-            (slot.active, slot.point, slot.state) = (true, point, state);
-            slots.push(slot);
-            p.active += 1;
+            let (a, b) = (&bodies[r.0 as usize], &bodies[r.1 as usize]);
+            let class = ledger.class(a.material, b.material);
+            if let Some(law) = class_law[class] {
+                let mut pair = Pair::new(r.0, r.1, class as u16, law, a.support || b.support);
+                pair.active = 1;
+                self.pairs.push(pair);
+                ranges.push(k..k + 1);
+            }
         }
-        self.blocks = built
-            .chunks_mut(PAIR_CHUNK)
-            .map(|chunk| {
+        let mut slots = Vec::new();
+        self.blocks = (self.pairs.chunks_mut(PAIR_CHUNK).zip(ranges.chunks(PAIR_CHUNK)))
+            .map(|(chunk, ranges)| {
                 let mut block = Block::default();
-                for (p, slots) in chunk {
-                    block.push(p, [Vector::zeros(); 3], &[], slots);
+                for (p, range) in chunk.iter_mut().zip(ranges) {
+                    slots.clear();
+                    slots.extend(records[range.clone()].iter().map(|&(_, _, cand, point, state)| {
+                        let mut slot = Slot::new(cand);
+                        (slot.active, slot.point, slot.state) = (true, point, state);
+                        slot
+                    }));
+                    block.push(p, [Vector::zeros(); 3], &[], &slots);
                 }
                 block
             })
             .collect();
-        self.pairs = built.into_iter().map(|(p, _)| p).collect();
         self.incidence_start.clear();
         self.incidence.clear();
     }
