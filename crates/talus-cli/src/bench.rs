@@ -59,6 +59,10 @@ struct BenchResult {
     peak_rss_stepping_mb: f64,
     /// `peak_rss_stepping_mb` per body (KB).
     kb_per_body: f64,
+    /// Resident pages of the program's code and libraries (MB), part of every figure above.
+    resident_code_mb: f64,
+    /// `peak_rss_stepping_mb` without the code and libraries, per body (KB): the data.
+    data_kb_per_body: f64,
     /// What the simulation holds, by part, per body (bytes; see `Simulation::memory_use`).
     bytes_per_body: std::collections::BTreeMap<&'static str, f64>,
     prepared_state: String,
@@ -145,6 +149,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .iter()
         .count();
     let stepping = peak_rss_mb();
+    let code = status_mb("RssFile:");
     let result = BenchResult {
         bodies,
         steps: opts.steps,
@@ -168,6 +173,8 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         peak_rss_mb: peak_loading.max(stepping),
         peak_rss_stepping_mb: stepping,
         kb_per_body: stepping * 1024.0 / bodies as f64,
+        resident_code_mb: code,
+        data_kb_per_body: (stepping - code) * 1024.0 / bodies as f64,
         bytes_per_body: (built.sim.memory_use().into_iter())
             .map(|(k, b)| (k, (b as f64 / bodies as f64).round()))
             .collect(),
@@ -190,10 +197,15 @@ fn reset_peak_rss() {
 
 /// Peak resident memory of this process (MB), from /proc (0 where unavailable).
 fn peak_rss_mb() -> f64 {
+    status_mb("VmHWM:")
+}
+
+/// A memory figure of this process's /proc status (MB; 0 where unavailable).
+fn status_mb(key: &str) -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+            s.lines().find(|l| l.starts_with(key)).and_then(|l| {
                 l.split_whitespace()
                     .nth(1)
                     .and_then(|k| k.parse::<f64>().ok())

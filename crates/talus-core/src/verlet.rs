@@ -1034,16 +1034,22 @@ impl ContactTable {
             }
         }
         let mut slots = Vec::new();
-        self.blocks = (self.pairs.chunks_mut(PAIR_CHUNK).zip(ranges.chunks(PAIR_CHUNK)))
+        self.blocks =
+            (self
+                .pairs
+                .chunks_mut(PAIR_CHUNK)
+                .zip(ranges.chunks(PAIR_CHUNK)))
             .map(|(chunk, ranges)| {
                 let mut block = Block::default();
                 for (p, range) in chunk.iter_mut().zip(ranges) {
                     slots.clear();
-                    slots.extend(records[range.clone()].iter().map(|&(_, _, cand, point, state)| {
-                        let mut slot = Slot::new(cand);
-                        (slot.active, slot.point, slot.state) = (true, point, state);
-                        slot
-                    }));
+                    slots.extend(records[range.clone()].iter().map(
+                        |&(_, _, cand, point, state)| {
+                            let mut slot = Slot::new(cand);
+                            (slot.active, slot.point, slot.state) = (true, point, state);
+                            slot
+                        },
+                    ));
                     block.push(p, [Vector::zeros(); 3], &[], &slots);
                 }
                 block
