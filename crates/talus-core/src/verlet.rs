@@ -14,7 +14,9 @@
 //!
 //! Both bounds are rigorous: the distance between two features changes by at most the relative
 //! displacement of any two points of the two bodies, so no unlisted pair can touch. Histories
-//! carry over every refresh by merging sorted lists (no hashing). Pairs are sorted by `(i, j)`,
+//! carry over every refresh by merging sorted lists (no hashing). Candidates, histories and
+//! pair forces live in one [`Block`] per chunk of pairs, laid out in pair order at every level-1
+//! rebuild, so that the evaluation reads them forward. Pairs are sorted by `(i, j)`,
 //! evaluated in parallel over fixed chunks, and their forces reduced onto each body in pair
 //! order: results do not depend on the number of threads.
 
