@@ -937,7 +937,6 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
         material,
         support,
         turned: 0.0,
-        turned1: 0.0,
         support_slack: 0.0,
     }
 }

@@ -79,8 +79,10 @@ impl ShapeEntry {
 pub(crate) struct BodyState {
     /// Position of the centre of mass (m).
     pub pos: Vector,
-    /// Accumulated rotation angle (rad): the sum of the angles turned at each step, a bound on
-    /// the rotation between any two instants.
+    /// Accumulated rotation angle (rad) since the last level-1 rebuild: the sum of the angles
+    /// turned at each step, a bound on the rotation between any two instants since. Counted
+    /// from zero again at each rebuild, so that it stays small and the pairs' single-precision
+    /// references to it stay exact enough.
     pub turned: Real,
     /// Velocity of the centre of mass (m/s).
     pub vel: Vector,
@@ -102,8 +104,6 @@ pub(crate) struct BodyState {
     pub force: Vector,
     /// 1 / mass (1/kg); 0 for a support.
     pub inv_mass: Real,
-    /// Accumulated rotation (rad) at the last level-1 rebuild.
-    pub turned1: Real,
     /// Contact torque (N m) of the last evaluation.
     pub torque: Vector,
     /// Inverse principal moments of inertia (1/(kg m^2)), body frame.
@@ -249,7 +249,7 @@ impl MotionBounds {
     #[inline]
     fn add(&mut self, b: &BodyState, anchor: &Vector, core_radius: Real) {
         let d = b.pos - anchor;
-        let turned = (b.turned - b.turned1) * core_radius;
+        let turned = b.turned * core_radius;
         if b.support {
             self.support_moved = self.support_moved.max(d.norm() + turned);
         } else {
@@ -331,7 +331,7 @@ pub(crate) struct Slot {
     pub dissipated: [Real; 2],
     /// The ECS entity mirroring this sub-contact, from the first synchronisation while active
     /// until the first one after it ended, or until the history goes (the entity then waits in
-    /// its block's orphans).
+    /// its block's orphans) or its pair leaves the list (straight to the despawn list).
     pub entity: Option<hecs::Entity>,
 }
 
@@ -622,7 +622,8 @@ impl SlotList<'_> {
             let old = self.span.range();
             *self.dead += self.span.cap as usize;
             self.span.start = self.buf.len() as u32;
-            self.span.cap += 1; // births are rare and most pairs hold one or two histories
+            // Births are rare and most pairs hold one or two histories: one more entry.
+            self.span.cap = span_len(self.span.cap as usize + 1);
             grow(self.buf, self.span.cap as usize);
             self.buf.extend_from_within(old);
             self.buf.push(s); // the spare entry, rotated into place below
@@ -631,7 +632,7 @@ impl SlotList<'_> {
         let end = start + self.len();
         self.buf[start + k..=end].rotate_right(1);
         self.buf[start + k] = s;
-        self.span.len += 1;
+        self.span.len = span_len(self.len() + 1);
     }
     /// Keeps the histories for which `keep` holds, in order.
     fn retain(&mut self, keep: impl Fn(&Slot) -> bool) {
@@ -731,7 +732,7 @@ impl ContactTable {
     pub fn evaluate(&mut self, ctx: &EvalContext, classes: usize) {
         let classes = classes.max(1);
         let n_chunks = self.pairs.len().div_ceil(PAIR_CHUNK);
-        debug_assert_eq!(self.blocks.len(), n_chunks);
+        assert_eq!(self.blocks.len(), n_chunks, "one block per chunk of pairs");
         self.chunk_energy.clear();
         self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
         let refreshes: u64 = self
@@ -975,10 +976,19 @@ impl ContactTable {
             self.incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
             fill[p.j as usize] += 1;
         }
+        // The level-1 criterion counts from here: positions kept, rotations from zero (the
+        // pairs' level-2 references follow, still rounded down).
         self.anchors.clear();
         self.anchors.extend(bodies.iter().map(|b| b.pos));
+        for p in &mut self.pairs {
+            let (ti, tj) = (bodies[p.i as usize].turned, bodies[p.j as usize].turned);
+            p.turned0 = [
+                f32_below(Real::from(p.turned0[0]) - ti),
+                f32_below(Real::from(p.turned0[1]) - tj),
+            ];
+        }
         for b in bodies.iter_mut() {
-            b.turned1 = b.turned;
+            b.turned = 0.0;
         }
     }
 
@@ -1016,6 +1026,7 @@ impl ContactTable {
         ledger: &EnergyLedger,
         class_law: &[Option<u16>],
     ) {
+        debug_assert!(self.blocks.iter().all(|b| b.orphans.is_empty()));
         records.sort_by_key(|r| (r.0, r.1, r.2));
         // The pairs, each with the range of its records (those of a class without law dropped).
         self.pairs.clear();
@@ -1197,9 +1208,10 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
     }
     let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
     let rel0 = Vector::from(pair.rel0.map(Real::from));
-    // Rounding to f32 moved each component by at most 2^-24 of itself; 2^-23 covers this sum.
+    // Rounding to f32 moved each component by at most 2^-24 of itself (in the normal range):
+    // 2^-23 of the norm covers the offset's error.
     (bi.pos - bj.pos - rel0).norm()
-        + rel0.norm() * 1.2e-7
+        + rel0.norm() * Real::from(f32::EPSILON)
         + (bi.turned - Real::from(pair.turned0[0])) * ctx.shapes[bi.shape as usize].core_radius
         + (bj.turned - Real::from(pair.turned0[1])) * ctx.shapes[bj.shape as usize].core_radius
 }
@@ -1356,11 +1368,10 @@ fn find_pairs(
 /// Clears what an inactive history reported for the last step, its mirror entity left in
 /// `orphans`: the history can go.
 #[inline]
-fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) -> bool {
+fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
     slot.ended = false;
     slot.dissipated = [0.0; 2];
     orphans.extend(slot.entity.take());
-    true
 }
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
@@ -1431,7 +1442,8 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
             }
             (_, Some(h)) if h.active => (h.cand, false),
             (_, Some(_)) => {
-                spent |= quiet(slots.at(k), orphans);
+                quiet(slots.at(k), orphans);
+                spent = true;
                 k += 1;
                 continue;
             }
@@ -1493,7 +1505,8 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 dissipated[1] += slot.dissipated[1];
             }
             None if has => {
-                spent |= quiet(slots.at(k), orphans);
+                quiet(slots.at(k), orphans);
+                spent = true;
                 k += 1;
             }
             None => {}
@@ -1571,8 +1584,9 @@ mod tests {
         insert(&mut b, &pairs[1], 0, 5);
         assert_eq!(features(&b, &pairs[0]).1, [1, 2, 3]);
         assert_eq!(features(&b, &pairs[1]).1, [5]);
-        assert_eq!(b.dead[2], 1 + 2); // pair 0's lists of room 1 and 2 were left behind
-                                      // Pair 1 has no candidate and, once its history goes, nothing: it is a far pair again.
+        // Pair 0's lists of room 1 and 2 were left behind.
+        assert_eq!(b.dead[2], 1 + 2);
+        // Pair 1 has no candidate and, once its history goes, nothing: a far pair again.
         let Block {
             near, slots, dead, ..
         } = &mut b;
