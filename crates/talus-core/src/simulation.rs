@@ -477,9 +477,7 @@ impl Simulation {
     /// the world's components and sub-contact mirrors by their count (a lower bound: the world's
     /// storage grows by doubling).
     pub fn memory_use(&self) -> Vec<(&'static str, usize)> {
-        fn bytes<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
+        use crate::verlet::bytes;
         let s = &self.solver;
         let [pairs, near, cands, slots, lists] = s.table.memory();
         let mut ecs_bodies = 0;

@@ -349,6 +349,11 @@ impl Slot {
     }
 }
 
+/// Bytes held by a buffer (by capacity).
+pub(crate) fn bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
+
 /// Marks a far pair in [`Pair::near`].
 pub(crate) const FAR: u32 = u32::MAX;
 
@@ -527,6 +532,12 @@ impl Block {
         self.near.push(near);
     }
 
+    /// Appends a copy of record `n` of block `from` (its lists included) for `p`.
+    fn push_from(&mut self, p: &mut Pair, from: &Block, n: &Near) {
+        let (c, s) = (&from.cands[n.cands.range()], &from.slots[n.slots.range()]);
+        self.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+    }
+
     /// Replaces the pair's candidates by `new` (in place if they fit).
     fn set_cands(&mut self, p: &mut Pair, new: &[Listed]) {
         let Some(n) = self.near.get_mut(p.near as usize) else {
@@ -576,8 +587,7 @@ impl Block {
         self.reserve_for(pairs.iter().filter_map(|p| old.near(p)));
         for p in pairs.iter_mut() {
             if let Some(&n) = old.near(p) {
-                let (c, s) = (&old.cands[n.cands.range()], &old.slots[n.slots.range()]);
-                self.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+                self.push_from(p, &old, &n);
             }
         }
     }
@@ -839,10 +849,8 @@ impl ContactTable {
     /// Takes the blocks off the pair list, each pair's `near` made a global index; their
     /// orphaned mirror entities go to `despawn`.
     fn detach(&mut self, despawn: &mut Vec<hecs::Entity>) -> Detached {
-        let mut blocks = std::mem::take(&mut self.blocks);
-        for b in &mut blocks {
-            despawn.append(&mut b.orphans);
-        }
+        self.drain_orphans(despawn);
+        let blocks = std::mem::take(&mut self.blocks);
         let mut first = Vec::with_capacity(blocks.len() + 1);
         let mut total = 0u32;
         for b in &blocks {
@@ -877,10 +885,8 @@ impl ContactTable {
                     old.blocks[released] = Block::default();
                     released += 1;
                 }
-                let ob = &old.blocks[b];
-                let n = ob.near[r];
-                let (c, s) = (&ob.cands[n.cands.range()], &ob.slots[n.slots.range()]);
-                block.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+                let n = old.blocks[b].near[r];
+                block.push_from(p, &old.blocks[b], &n);
             }
             blocks.push(block);
         }
@@ -1083,9 +1089,6 @@ impl ContactTable {
     /// Bytes held by the table's buffers (by capacity): pairs, near records, candidates,
     /// histories, the rest (incidence lists, rebuild positions, chunk energies).
     pub fn memory(&self) -> [usize; 5] {
-        fn bytes<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
         let mut m = [bytes(&self.pairs), 0, 0, 0, 0];
         for b in &self.blocks {
             m[1] += bytes(&b.near);
