@@ -190,7 +190,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
 /// Hands the memory freed by the loading back to the system, then restarts the count of the
 /// peak resident memory from the current one (Linux; nothing elsewhere).
 fn reset_peak_rss() {
-    crate::release_freed_memory();
+    talus_core::heap::release_free_heap();
     // "5" resets the peak resident set size of the process (proc(5), clear_refs).
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }

@@ -264,7 +264,7 @@ fn run_in(
         }
     }
 
-    crate::release_freed_memory(); // what the loading or the pour freed
+    talus_core::heap::release_free_heap(); // what the loading or the pour freed
     let (stats, worst, drop) = drive_with_bar(
         &mut built.sim,
         &mut built.observers,

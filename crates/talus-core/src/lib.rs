@@ -9,6 +9,7 @@
 pub mod components;
 pub mod driver;
 pub mod energy;
+pub mod heap;
 pub mod law;
 pub mod observer;
 pub mod output;

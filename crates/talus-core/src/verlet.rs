@@ -38,6 +38,9 @@ pub(crate) const BODY_CHUNK: usize = 64;
 /// Bodies per parallel work item of the level-1 search.
 const FIND_CHUNK: usize = 512;
 
+/// Bits of each cell coordinate in the level-1 grid's key (three in 64 bits).
+const CELL_BITS: u32 = 21;
+
 /// A shape with what the solver derives from it once.
 #[derive(Debug)]
 pub(crate) struct ShapeEntry {
@@ -460,7 +463,8 @@ pub(crate) struct Block {
     near: Vec<Near>,
     cands: Vec<Listed>,
     slots: Vec<Slot>,
-    /// Entries of `near`, `cands` and `slots` that no pair refers to any more.
+    /// Entries of `near`, `cands` and `slots` that hold no live record: left behind by a list
+    /// that moved, or spare room in a list that shrank.
     dead: [usize; 3],
     /// Mirror entities of sub-contacts whose history is gone, to despawn at the next
     /// synchronisation.
@@ -546,8 +550,10 @@ impl Block {
             }
             return;
         };
+        // Spare room counts as dead; the old list's entries all die if it moves.
+        self.dead[1] += n.cands.len as usize;
         if new.len() > n.cands.cap as usize {
-            self.dead[1] += n.cands.cap as usize;
+            self.dead[1] += new.len();
             n.cands.start = self.cands.len() as u32;
             n.cands.cap = span_len(new.len());
             grow(&mut self.cands, new.len());
@@ -556,6 +562,7 @@ impl Block {
             let s = n.cands.start as usize;
             self.cands[s..s + new.len()].copy_from_slice(new);
         }
+        self.dead[1] -= new.len();
         n.cands.len = span_len(new.len());
     }
 
@@ -563,33 +570,40 @@ impl Block {
     fn release_if_empty(&mut self, p: &mut Pair) {
         if let Some(n) = self.near.get(p.near as usize) {
             if n.cands.len == 0 && n.slots.len == 0 {
-                self.dead[0] += 1;
-                self.dead[1] += n.cands.cap as usize;
-                self.dead[2] += n.slots.cap as usize;
+                self.dead[0] += 1; // the lists' room is already counted
                 p.near = FAR;
             }
         }
     }
 
-    /// Whether the entries left behind outnumber the live ones in some buffer.
+    /// Whether the unused entries outnumber the live ones in some buffer.
     fn wants_compaction(&self) -> bool {
-        let worth = |dead: usize, len: usize| dead >= 16 && 2 * dead > len;
+        let worth = |dead: usize, len: usize| dead >= 16 && 8 * dead > len;
         worth(self.dead[0], self.near.len())
             || worth(self.dead[1], self.cands.len())
             || worth(self.dead[2], self.slots.len())
     }
 
     /// The block laid out anew in the order of `pairs` (its own pairs, whose indices are
-    /// rewritten), without dead entries or spare room.
+    /// rewritten), without dead entries or spare room in the lists. The buffers keep their
+    /// capacity: the lists grow into it again without reallocating, and the heap is not left
+    /// with holes of the size of a block.
     fn compact(&mut self, pairs: &mut [Pair]) {
-        let mut old = std::mem::take(self);
-        self.orphans = std::mem::take(&mut old.orphans);
-        self.reserve_for(pairs.iter().filter_map(|p| old.near(p)));
+        let mut fresh = Block::default();
+        fresh.reserve_for(pairs.iter().filter_map(|p| self.near(p)));
         for p in pairs.iter_mut() {
-            if let Some(&n) = old.near(p) {
-                self.push_from(p, &old, &n);
+            if let Some(&n) = self.near(p) {
+                fresh.push_from(p, self, &n);
             }
         }
+        fn refill<T: Copy>(to: &mut Vec<T>, from: &[T]) {
+            to.clear();
+            to.extend_from_slice(from);
+        }
+        refill(&mut self.near, &fresh.near);
+        refill(&mut self.cands, &fresh.cands);
+        refill(&mut self.slots, &fresh.slots);
+        self.dead = [0; 3];
     }
 
     /// Reserves exactly the room of the given near records.
@@ -630,7 +644,7 @@ impl SlotList<'_> {
     fn insert(&mut self, k: usize, s: Slot) {
         if self.span.len == self.span.cap {
             let old = self.span.range();
-            *self.dead += self.span.cap as usize;
+            *self.dead += self.span.cap as usize + 1; // the spare entry is used below
             self.span.start = self.buf.len() as u32;
             // Births are rare and most pairs hold one or two histories: one more entry.
             self.span.cap = span_len(self.span.cap as usize + 1);
@@ -638,6 +652,7 @@ impl SlotList<'_> {
             self.buf.extend_from_within(old);
             self.buf.push(s); // the spare entry, rotated into place below
         }
+        *self.dead -= 1;
         let start = self.span.start as usize;
         let end = start + self.len();
         self.buf[start + k..=end].rotate_right(1);
@@ -654,6 +669,7 @@ impl SlotList<'_> {
                 w += 1;
             }
         }
+        *self.dead += start + self.len() - w;
         self.span.len = span_len(w - start);
     }
 }
@@ -1292,16 +1308,26 @@ fn find_pairs(
     margin: Real,
 ) -> Vec<(u32, u32)> {
     let reach = |b: &BodyState| shapes[b.shape as usize].reach();
-    let free: Vec<usize> = (0..bodies.len()).filter(|&b| !bodies[b].support).collect();
+    let free: Vec<u32> = (0..bodies.len() as u32)
+        .filter(|&b| !bodies[b as usize].support)
+        .collect();
     let supports: Vec<usize> = (0..bodies.len()).filter(|&b| bodies[b].support).collect();
-    let max_reach = free.iter().map(|&b| reach(&bodies[b])).fold(0.0, Real::max);
+    let max_reach = (free.iter())
+        .map(|&b| reach(&bodies[b as usize]))
+        .fold(0.0, Real::max);
     let cell = 2.0 * max_reach + margin;
-    let key = |p: &Vector| {
-        let c = p / cell;
-        (c.x.floor() as i64, c.y.floor() as i64, c.z.floor() as i64)
+    // Cell coordinates, each wrapped modulo 2^21 into one 64-bit key: neighbouring cells stay
+    // neighbours under the wrap, so no pair is missed; far cells that alias only add pairs
+    // that the distance tests below reject.
+    let coords = |p: &Vector| (p / cell).map(|c| c.floor() as i64);
+    let key = |c: [i64; 3]| {
+        const MASK: i64 = (1 << CELL_BITS) - 1;
+        c.iter()
+            .fold(0u64, |k, &x| (k << CELL_BITS) | (x & MASK) as u64)
     };
-    let mut keyed: Vec<((i64, i64, i64), usize)> =
-        free.iter().map(|&b| (key(&bodies[b].pos), b)).collect();
+    let mut keyed: Vec<(u64, u32)> = (free.iter())
+        .map(|&b| (key(coords(&bodies[b as usize].pos).into()), b))
+        .collect();
     keyed.par_sort_unstable();
     // Only pairs of material classes that have a law.
     let make = |i: usize, j: usize| -> Option<(u32, u32)> {
@@ -1312,16 +1338,17 @@ fn find_pairs(
     // The pairs of free body `i`, appended to `out`, and its slack to the supports (m).
     let find_for = |i: usize, out: &mut Vec<(u32, u32)>| -> Real {
         let bi = &bodies[i];
-        let (cx, cy, cz) = key(&bi.pos);
+        let c = coords(&bi.pos);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let k = (cx + dx, cy + dy, cz + dz);
+                    let k = key([c.x + dx, c.y + dy, c.z + dz]);
                     let lo = keyed.partition_point(|e| e.0 < k);
                     for &(kk, j) in &keyed[lo..] {
                         if kk != k {
                             break;
                         }
+                        let j = j as usize;
                         let bj = &bodies[j];
                         if j > i
                             && (bi.pos - bj.pos).norm() < reach(bi) + reach(bj) + margin
@@ -1353,7 +1380,11 @@ fn find_pairs(
         .par_chunks(FIND_CHUNK)
         .map(|task| {
             let mut out = Vec::new();
-            let slacks = task.iter().map(|&i| find_for(i, &mut out)).collect();
+            let slacks = task
+                .iter()
+                .map(|&i| find_for(i as usize, &mut out))
+                .collect();
+            out.shrink_to_fit(); // every task's list is held at once below
             (out, slacks)
         })
         .collect();
@@ -1361,7 +1392,7 @@ fn find_pairs(
     for (task, (p, slacks)) in free.chunks(FIND_CHUNK).zip(found) {
         pairs.extend(p);
         for (&i, slack) in task.iter().zip(slacks) {
-            bodies[i].support_slack = slack;
+            bodies[i as usize].support_slack = slack;
         }
     }
     pairs.sort_unstable();
@@ -1566,6 +1597,15 @@ mod tests {
         list.insert(k, Slot::new(cand(f)));
     }
 
+    /// The entries of each buffer that no live list entry occupies.
+    fn unused(b: &Block, pairs: &[Pair]) -> [usize; 3] {
+        let live = pairs.iter().filter_map(|p| b.near(p));
+        let (n, c, s) = live.fold((0, 0, 0), |(n, c, s), r| {
+            (n + 1, c + r.cands.len as usize, s + r.slots.len as usize)
+        });
+        [b.near.len() - n, b.cands.len() - c, b.slots.len() - s]
+    }
+
     #[test]
     fn lists_grow_move_and_compact_without_losing_entries() {
         let mut pairs: Vec<Pair> = (0..3).map(|k| Pair::new(k, k + 1, 0, 0, false)).collect();
@@ -1578,6 +1618,7 @@ mod tests {
         b.set_cands(&mut pairs[0], &listed(&[1, 2, 3]));
         assert_eq!(b.dead[1], 2);
         b.set_cands(&mut pairs[1], &[]);
+        assert_eq!(b.dead, unused(&b, &pairs)); // pair 1's room is spare now
         assert_eq!(features(&b, &pairs[0]).0, [1, 2, 3]);
         assert!(b.cands(&pairs[1]).is_empty());
         // Histories inserted in order, the list moving when full.
@@ -1589,6 +1630,7 @@ mod tests {
         assert_eq!(features(&b, &pairs[1]).1, [5]);
         // Pair 0's lists of room 1 and 2 were left behind.
         assert_eq!(b.dead[2], 1 + 2);
+        assert_eq!(b.dead, unused(&b, &pairs));
         // Pair 1 has no candidate and, once its history goes, nothing: a far pair again.
         let Block {
             near, slots, dead, ..
@@ -1601,6 +1643,7 @@ mod tests {
         .retain(|s| s.cand.feature_i != 5);
         b.release_if_empty(&mut pairs[1]);
         assert!(pairs[1].is_far());
+        assert_eq!(b.dead, unused(&b, &pairs));
         // Compaction keeps every live entry, in pair order, with no spare room.
         let before: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
         b.compact(&mut pairs);
