@@ -28,7 +28,9 @@ use rayon::prelude::*;
 use talus_geometry::contact::{candidates, evaluate, point_core_distance};
 use talus_geometry::math::Matrix3;
 use talus_geometry::posed::pose_into;
-use talus_geometry::{Candidate, CandidateScratch, Listed, PosedShape, SpheroPolyhedron};
+use talus_geometry::{
+    Candidate, CandidateScratch, Listed, PosedShape, SpheroPolyhedron, SubContactKind,
+};
 
 /// Pairs per parallel work item: fixed, so that every sum is done in the same order whatever the
 /// number of threads.
@@ -59,6 +61,14 @@ impl ShapeEntry {
             .map(|v| v.norm())
             .fold(0.0, Real::max);
         let vertex_count = shape.vertices().len();
+        let most = vertex_count
+            .max(shape.edges().len())
+            .max(shape.face_count());
+        assert!(
+            most < 1 << FEATURE_BITS,
+            "a shape has {most} vertices, edges or faces of one kind: at most {} are supported",
+            (1 << FEATURE_BITS) - 1
+        );
         ShapeEntry {
             shape,
             core_radius,
@@ -320,6 +330,69 @@ pub(crate) fn split_by<T>(
     out
 }
 
+/// Bits of a feature index in an [`Entry`]: a shape has fewer than 2^24 vertices, edges and
+/// faces of each kind.
+const FEATURE_BITS: u32 = 24;
+/// Bits of the gap in an [`Entry`]: in steps of the level-2 margin / 8191.
+const GAP_BITS: u32 = 13;
+const GAP_STEPS: u64 = (1 << GAP_BITS) - 1;
+const KINDS: [SubContactKind; 6] = [
+    SubContactKind::VertexVertex,
+    SubContactKind::VertexEdge,
+    SubContactKind::EdgeVertex,
+    SubContactKind::EdgeEdge,
+    SubContactKind::VertexFace,
+    SubContactKind::FaceVertex,
+];
+
+/// One entry of a level-2 list in 8 bytes: the candidate (kind, feature of `i`, feature of `j`:
+/// 3 + 24 + 24 bits, in that order so that entries sort as candidates do) and a lower bound of
+/// its gap at listing (13 bits, in steps of the margin / 8191, about 60 nm for 0.5 mm; 0 for an
+/// overlap). Most candidates never touch: they cost these 8 bytes and nothing else.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Entry(u64);
+
+impl Entry {
+    /// Packs a listed candidate, its gap rounded down to `step` (m, the margin / 8191).
+    fn new(l: &Listed, step: Real) -> Self {
+        let c = l.candidate;
+        let gap = Real::from(l.gap);
+        let mut q = ((gap / step).floor().max(0.0) as u64).min(GAP_STEPS);
+        if q > 0 && q as Real * step > gap {
+            q -= 1; // the division rounded up
+        }
+        Entry(
+            ((c.kind as u64) << (2 * FEATURE_BITS + GAP_BITS))
+                | (u64::from(c.feature_i) << (FEATURE_BITS + GAP_BITS))
+                | (u64::from(c.feature_j) << GAP_BITS)
+                | q,
+        )
+    }
+
+    /// The candidate.
+    #[inline]
+    pub fn candidate(self) -> Candidate {
+        const MASK: u64 = (1 << FEATURE_BITS) - 1;
+        Candidate {
+            kind: KINDS[(self.0 >> (2 * FEATURE_BITS + GAP_BITS)) as usize],
+            feature_i: ((self.0 >> (FEATURE_BITS + GAP_BITS)) & MASK) as u32,
+            feature_j: ((self.0 >> GAP_BITS) & MASK) as u32,
+        }
+    }
+
+    /// The gap at listing (m), rounded down, for the margin step `step` (m).
+    #[inline]
+    fn gap(self, step: Real) -> Real {
+        (self.0 & GAP_STEPS) as Real * step
+    }
+}
+
+/// The gap step (m) of the entries of level-2 lists of margin `margin` (m).
+#[inline]
+fn gap_step(margin: Real) -> Real {
+    margin / GAP_STEPS as Real
+}
+
 /// One sub-contact with its history: active, or ended and still mirrored by an entity.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Slot {
@@ -461,7 +534,7 @@ pub(crate) struct Near {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Block {
     near: Vec<Near>,
-    cands: Vec<Listed>,
+    cands: Vec<Entry>,
     slots: Vec<Slot>,
     /// Entries of `near`, `cands` and `slots` that hold no live record: left behind by a list
     /// that moved, or spare room in a list that shrank.
@@ -475,7 +548,7 @@ pub(crate) struct Block {
 /// without doubling the buffer).
 fn grow<T>(v: &mut Vec<T>, more: usize) {
     if v.capacity() - v.len() < more {
-        v.reserve_exact(more.max(v.len() / 8));
+        v.reserve_exact(more.max(v.len() / 32));
     }
 }
 
@@ -492,7 +565,7 @@ impl Block {
 
     /// The pair's level-2 candidates (none for a far pair).
     #[inline]
-    pub fn cands(&self, p: &Pair) -> &[Listed] {
+    pub fn cands(&self, p: &Pair) -> &[Entry] {
         self.near(p).map_or(&[], |n| &self.cands[n.cands.range()])
     }
 
@@ -511,7 +584,7 @@ impl Block {
     }
 
     /// Appends a near record for `p` holding `cands` and `slots`, each with no spare room.
-    fn push(&mut self, p: &mut Pair, force: [Vector; 3], cands: &[Listed], slots: &[Slot]) {
+    fn push(&mut self, p: &mut Pair, force: [Vector; 3], cands: &[Entry], slots: &[Slot]) {
         let near = Near {
             force: force[0],
             torque_i: force[1],
@@ -543,7 +616,7 @@ impl Block {
     }
 
     /// Replaces the pair's candidates by `new` (in place if they fit).
-    fn set_cands(&mut self, p: &mut Pair, new: &[Listed]) {
+    fn set_cands(&mut self, p: &mut Pair, new: &[Entry]) {
         let Some(n) = self.near.get_mut(p.near as usize) else {
             if !new.is_empty() {
                 self.push(p, [Vector::zeros(); 3], new, &[]);
@@ -746,8 +819,9 @@ pub(crate) struct EvalContext<'a> {
 #[derive(Default)]
 struct Scratch {
     geometry: CandidateScratch,
-    /// A refresh's new candidates, before they are stored.
+    /// A refresh's new candidates, before they are stored, and packed.
     listed: Vec<Listed>,
+    entries: Vec<Entry>,
     refreshes: u64,
 }
 
@@ -900,6 +974,9 @@ impl ContactTable {
                 while released < b {
                     old.blocks[released] = Block::default();
                     released += 1;
+                    if released % 32 == 0 {
+                        crate::heap::release_free_heap();
+                    }
                 }
                 let n = old.blocks[b].near[r];
                 block.push_from(p, &old.blocks[b], &n);
@@ -926,25 +1003,25 @@ impl ContactTable {
         let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
         let old = self.detach(despawn);
         // Pairs that remain keep their candidates and histories; the others go.
-        let mut k = 0;
+        let mut next = keys.iter().peekable();
         self.pairs.retain(|p| {
-            while k < keys.len() && keys[k] < (p.i, p.j) {
-                k += 1;
-            }
-            let keep = k < keys.len() && keys[k] == (p.i, p.j);
+            while next.next_if(|&k| k < (p.i, p.j)).is_some() {}
+            let keep = next.next_if_eq(&(p.i, p.j)).is_some();
             if !keep {
                 drop_pair(p, old.slots(p), ledger, despawn);
             }
             keep
         });
+        drop(next);
         // The keys not yet listed, in order.
         let mut born = Vec::with_capacity(keys.len() - self.pairs.len());
         let mut listed = self.pairs.iter().map(|p| (p.i, p.j)).peekable();
-        for &key in &keys {
+        for key in keys.iter() {
             if listed.next_if_eq(&key).is_none() {
                 born.push(key);
             }
         }
+        drop(keys);
         // Merge from the back: the kept pairs move up to their final places, the new ones are
         // written into the gaps. Every pair moves at most once.
         let kept = self.pairs.len();
@@ -976,7 +1053,7 @@ impl ContactTable {
             .pairs
             .windows(2)
             .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
-        self.attach(old);
+        drop(born);
         // Incidence lists, for the deterministic reduction of forces onto bodies (their buffers
         // reused).
         let (pairs, count) = (&self.pairs, &mut self.incidence_start);
@@ -990,6 +1067,9 @@ impl ContactTable {
             count[b + 1] += count[b];
         }
         let mut fill = count.clone();
+        if self.incidence.capacity() < 2 * pairs.len() {
+            self.incidence = Vec::new(); // freed before the larger one is taken, not after
+        }
         self.incidence.clear();
         self.incidence.resize(2 * pairs.len(), 0);
         for (k, p) in pairs.iter().enumerate() {
@@ -1012,6 +1092,11 @@ impl ContactTable {
         for b in bodies.iter_mut() {
             b.turned = 0.0;
         }
+        // The blocks are laid out last, into the heap's pages that the temporaries above and
+        // the lists' growth since the last rebuild left free (handed back first, so that the
+        // new layout is not placed above them).
+        crate::heap::release_free_heap();
+        self.attach(old);
     }
 
     /// Renumbers bodies after a structural change: `map[old] = Some(new)`, or `None` for a removed
@@ -1253,7 +1338,10 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
         &mut scratch.listed,
         &mut scratch.geometry,
     );
-    block.set_cands(pair, &scratch.listed);
+    let step = gap_step(ctx.margin);
+    scratch.entries.clear();
+    (scratch.entries).extend(scratch.listed.iter().map(|l| Entry::new(l, step)));
+    block.set_cands(pair, &scratch.entries);
     pair.rel0 = (bi.pos - bj.pos).map(|x| x as f32).into();
     pair.turned0 = [f32_below(bi.turned), f32_below(bj.turned)];
     pair.stale = false;
@@ -1306,7 +1394,7 @@ fn find_pairs(
     class_law: &[Option<u16>],
     ledger: &EnergyLedger,
     margin: Real,
-) -> Vec<(u32, u32)> {
+) -> Keys {
     let reach = |b: &BodyState| shapes[b.shape as usize].reach();
     let free: Vec<u32> = (0..bodies.len() as u32)
         .filter(|&b| !bodies[b as usize].support)
@@ -1335,8 +1423,9 @@ fn find_pairs(
         class_law[ledger.class(bodies[a].material, bodies[b].material)]?;
         Some((a as u32, b as u32))
     };
-    // The pairs of free body `i`, appended to `out`, and its slack to the supports (m).
-    let find_for = |i: usize, out: &mut Vec<(u32, u32)>| -> Real {
+    // The pairs of free body `i`, appended to `out` (those whose first body is a support of
+    // lower index to `below`), and its slack to the supports (m).
+    let find_for = |i: usize, out: &mut Vec<(u32, u32)>, below: &mut Vec<(u32, u32)>| -> Real {
         let bi = &bodies[i];
         let c = coords(&bi.pos);
         for dx in -1..=1 {
@@ -1367,7 +1456,11 @@ fn find_pairs(
                 - reach(bi)
                 - ss.radius();
             if gap < margin {
-                out.extend(make(i, s));
+                if s < i {
+                    below.extend(make(i, s));
+                } else {
+                    out.extend(make(i, s));
+                }
             } else {
                 slack = slack.min(gap);
             }
@@ -1375,28 +1468,61 @@ fn find_pairs(
         slack
     };
     // One list per task of bodies, not one per body: a rebuild leaves few holes in the heap.
-    type Found = (Vec<(u32, u32)>, Vec<Real>); // a task's pairs, and its bodies' slacks
+    // A task's pairs, its pairs with a support first, its bodies' slacks:
+    type Found = (Vec<(u32, u32)>, Vec<(u32, u32)>, Vec<Real>);
     let found: Vec<Found> = free
         .par_chunks(FIND_CHUNK)
         .map(|task| {
-            let mut out = Vec::new();
+            let (mut out, mut below) = (Vec::new(), Vec::new());
             let slacks = task
                 .iter()
-                .map(|&i| find_for(i as usize, &mut out))
+                .map(|&i| find_for(i as usize, &mut out, &mut below))
                 .collect();
-            out.shrink_to_fit(); // every task's list is held at once below
-            (out, slacks)
+            out.sort_unstable();
+            out.shrink_to_fit(); // every task's list is held until the rebuild is done
+            (out, below, slacks)
         })
         .collect();
-    let mut pairs = Vec::with_capacity(found.iter().map(|(p, _)| p.len()).sum());
-    for (task, (p, slacks)) in free.chunks(FIND_CHUNK).zip(found) {
-        pairs.extend(p);
+    let mut keys = Keys {
+        tasks: Vec::with_capacity(found.len()),
+        below: Vec::new(),
+    };
+    for (task, (out, below, slacks)) in free.chunks(FIND_CHUNK).zip(found) {
+        keys.tasks.push(out);
+        keys.below.extend(below);
         for (&i, slack) in task.iter().zip(slacks) {
             bodies[i as usize].support_slack = slack;
         }
     }
-    pairs.sort_unstable();
-    pairs
+    keys.below.sort_unstable();
+    debug_assert!(keys.iter().is_sorted());
+    keys
+}
+
+/// The keys `(i, j)` of the level-1 pairs as [`find_pairs`] finds them, without one list that
+/// holds them all (that copy was the rebuild's largest temporary): each task's pairs whose first
+/// body is one of its own, sorted (the tasks follow the bodies' order, so these lists follow one
+/// another), and apart the few whose first body is a support of lower index.
+struct Keys {
+    tasks: Vec<Vec<(u32, u32)>>,
+    below: Vec<(u32, u32)>,
+}
+
+impl Keys {
+    fn len(&self) -> usize {
+        self.tasks.iter().map(Vec::len).sum::<usize>() + self.below.len()
+    }
+
+    /// All the keys, sorted: the tasks' lists merged with `below`.
+    fn iter(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let mut own = self.tasks.iter().flatten().copied().peekable();
+        let mut below = self.below.iter().copied().peekable();
+        std::iter::from_fn(move || match (own.peek(), below.peek()) {
+            (Some(a), Some(b)) if b < a => below.next(),
+            (Some(_), _) => own.next(),
+            (None, _) => below.next(),
+        })
+    }
 }
 
 /// Clears what an inactive history reported for the last step, its mirror entity left in
@@ -1461,6 +1587,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         slots: slot_span,
     } = &mut near[pair.near as usize];
     let cands = &cands[cand_span.range()];
+    let step = gap_step(ctx.margin);
     let mut slots = SlotList {
         buf: slots,
         span: slot_span,
@@ -1470,9 +1597,9 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     let mut spent = false;
     loop {
         let (c, far) = match (cands.get(a), slots.get(k)) {
-            (Some(l), h) if h.is_none_or(|h| h.cand >= l.candidate) => {
+            (Some(l), h) if h.is_none_or(|h| h.cand >= l.candidate()) => {
                 a += 1;
-                (l.candidate, Real::from(l.gap) > moved)
+                (l.candidate(), l.gap(step) > moved)
             }
             (_, Some(h)) if h.active => (h.cand, false),
             (_, Some(_)) => {
@@ -1558,7 +1685,6 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use talus_geometry::SubContactKind;
 
     fn cand(f: u32) -> Candidate {
         Candidate {
@@ -1568,18 +1694,67 @@ mod tests {
         }
     }
 
-    fn listed(fs: &[u32]) -> Vec<Listed> {
+    fn listed(fs: &[u32]) -> Vec<Entry> {
+        let l = |f| Listed {
+            candidate: cand(f),
+            gap: 1e-4,
+        };
         fs.iter()
-            .map(|&f| Listed {
-                candidate: cand(f),
-                gap: f as f32,
-            })
+            .map(|&f| Entry::new(&l(f), gap_step(5e-4)))
             .collect()
+    }
+
+    #[test]
+    fn packed_entries_keep_the_candidate_its_order_and_a_lower_bound_of_the_gap() {
+        let step = gap_step(5e-4);
+        let most = (1 << FEATURE_BITS) - 1;
+        let mut all = Vec::new();
+        for kind in KINDS {
+            for (fi, fj) in [(0, 0), (0, most), (7, 3), (most, 0), (most, most)] {
+                all.push(Candidate {
+                    kind,
+                    feature_i: fi,
+                    feature_j: fj,
+                });
+            }
+        }
+        // Gaps across the margin, an overlap, and one just past the margin (clamped).
+        let gaps = [
+            -2e-4f32, 0.0, 1e-9, 3.3e-5, 1.2345e-4, 4.99999e-4, 5e-4, 6e-4,
+        ];
+        for (k, &c) in all.iter().enumerate() {
+            let gap = gaps[k % gaps.len()];
+            let e = Entry::new(&Listed { candidate: c, gap }, step);
+            assert_eq!(e.candidate(), c);
+            let g = e.gap(step);
+            assert!(g <= Real::from(gap).max(0.0), "{g} above {gap}");
+            assert!(
+                g > Real::from(gap).min(5e-4) - step,
+                "{g} too far below {gap}"
+            );
+        }
+        // Entries sort as their candidates do, whatever their gaps.
+        let mut entries: Vec<Entry> = (all.iter().rev())
+            .map(|&c| {
+                Entry::new(
+                    &Listed {
+                        candidate: c,
+                        gap: 1e-4,
+                    },
+                    step,
+                )
+            })
+            .collect();
+        entries.sort_by_key(|e| e.0);
+        let sorted: Vec<Candidate> = entries.iter().map(|e| e.candidate()).collect();
+        let mut expected = all.clone();
+        expected.sort();
+        assert_eq!(sorted, expected);
     }
 
     fn features(b: &Block, p: &Pair) -> (Vec<u32>, Vec<u32>) {
         (
-            b.cands(p).iter().map(|l| l.candidate.feature_i).collect(),
+            b.cands(p).iter().map(|l| l.candidate().feature_i).collect(),
             b.slots(p).iter().map(|s| s.cand.feature_i).collect(),
         )
     }
