@@ -433,8 +433,8 @@ impl Simulation {
         let s = &self.solver;
         let mut active = std::collections::BTreeSet::new();
         for (p, slots) in s.table.pairs_slots() {
-            for slot in slots.iter().filter(|x| x.active) {
-                active.insert((p.i, p.j, slot.cand));
+            for slot in slots.iter().filter(|x| x.active()) {
+                active.insert((p.i, p.j, slot.cand()));
             }
         }
         let mut missed = 0;
@@ -720,11 +720,11 @@ impl Simulation {
         }
         let (order, world) = (&s.order, &mut self.world);
         s.table.for_each_slot_mut(|p, slot| {
-            if slot.active {
+            if slot.active() {
                 let c = SubContact {
                     body_i: order[p.i as usize],
                     body_j: order[p.j as usize],
-                    candidate: slot.cand,
+                    candidate: slot.cand(),
                     point: slot.point,
                     normal: slot.state.normal,
                     overlap: slot.state.overlap,

@@ -188,13 +188,13 @@ impl Simulation {
             .flat_map(|(p, slots)| {
                 slots
                     .iter()
-                    .filter(|x| x.active)
+                    .filter(|x| x.active())
                     .map(move |x| ContactRecord {
                         i: p.i,
                         j: p.j,
-                        kind: x.cand.kind,
-                        feature_i: x.cand.feature_i,
-                        feature_j: x.cand.feature_j,
+                        kind: x.cand().kind,
+                        feature_i: x.cand().feature_i,
+                        feature_j: x.cand().feature_j,
                         point: a3(&x.point),
                         state: x.state,
                     })

@@ -352,32 +352,41 @@ const KINDS: [SubContactKind; 6] = [
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Entry(u64);
 
+/// A candidate as a 51-bit key (kind, feature of `i`, feature of `j`): keys compare as their
+/// candidates do.
+#[inline]
+fn key_of(c: Candidate) -> u64 {
+    ((c.kind as u64) << (2 * FEATURE_BITS))
+        | (u64::from(c.feature_i) << FEATURE_BITS)
+        | u64::from(c.feature_j)
+}
+
+/// The candidate of a key.
+#[inline]
+fn candidate_of(key: u64) -> Candidate {
+    const MASK: u64 = (1 << FEATURE_BITS) - 1;
+    Candidate {
+        kind: KINDS[(key >> (2 * FEATURE_BITS)) as usize],
+        feature_i: ((key >> FEATURE_BITS) & MASK) as u32,
+        feature_j: (key & MASK) as u32,
+    }
+}
+
 impl Entry {
     /// Packs a listed candidate, its gap rounded down to `step` (m, the margin / 8191).
     fn new(l: &Listed, step: Real) -> Self {
-        let c = l.candidate;
         let gap = Real::from(l.gap);
         let mut q = ((gap / step).floor().max(0.0) as u64).min(GAP_STEPS);
         if q > 0 && q as Real * step > gap {
             q -= 1; // the division rounded up
         }
-        Entry(
-            ((c.kind as u64) << (2 * FEATURE_BITS + GAP_BITS))
-                | (u64::from(c.feature_i) << (FEATURE_BITS + GAP_BITS))
-                | (u64::from(c.feature_j) << GAP_BITS)
-                | q,
-        )
+        Entry(key_of(l.candidate) << GAP_BITS | q)
     }
 
-    /// The candidate.
+    /// The candidate's key.
     #[inline]
-    pub fn candidate(self) -> Candidate {
-        const MASK: u64 = (1 << FEATURE_BITS) - 1;
-        Candidate {
-            kind: KINDS[(self.0 >> (2 * FEATURE_BITS + GAP_BITS)) as usize],
-            feature_i: ((self.0 >> (FEATURE_BITS + GAP_BITS)) & MASK) as u32,
-            feature_j: ((self.0 >> GAP_BITS) & MASK) as u32,
-        }
+    fn key(self) -> u64 {
+        self.0 >> GAP_BITS
     }
 
     /// The gap at listing (m), rounded down, for the margin step `step` (m).
@@ -393,13 +402,13 @@ fn gap_step(margin: Real) -> Real {
     margin / GAP_STEPS as Real
 }
 
-/// One sub-contact with its history: active, or ended and still mirrored by an entity.
+/// One sub-contact with its history: active, or ended and still mirrored by an entity. 152
+/// bytes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Slot {
-    pub cand: Candidate,
-    pub active: bool,
-    /// The sub-contact ended during the last step.
-    pub ended: bool,
+    /// The candidate's key (as in an [`Entry`]) and, in the low bits, whether the sub-contact
+    /// is active ([`ACTIVE`]) or ended during the last step ([`ENDED`]).
+    tag: u64,
     pub state: ContactState,
     /// Contact point (m) at the last evaluation.
     pub point: Vector,
@@ -411,17 +420,50 @@ pub(crate) struct Slot {
     pub entity: Option<hecs::Entity>,
 }
 
+const ACTIVE: u64 = 1;
+const ENDED: u64 = 2;
+const _: () = assert!(std::mem::size_of::<Slot>() == 152);
+
 impl Slot {
     fn new(cand: Candidate) -> Self {
         Slot {
-            cand,
-            active: false,
-            ended: false,
+            tag: key_of(cand) << GAP_BITS,
             state: ContactState::default(),
             point: Vector::zeros(),
             dissipated: [0.0; 2],
             entity: None,
         }
+    }
+
+    /// The feature pair.
+    #[inline]
+    pub fn cand(&self) -> Candidate {
+        candidate_of(self.key())
+    }
+
+    /// The feature pair's key.
+    #[inline]
+    fn key(&self) -> u64 {
+        self.tag >> GAP_BITS
+    }
+
+    /// In contact at the last evaluation.
+    #[inline]
+    pub fn active(&self) -> bool {
+        self.tag & ACTIVE != 0
+    }
+
+    /// Ended during the last step.
+    #[inline]
+    pub fn ended(&self) -> bool {
+        self.tag & ENDED != 0
+    }
+
+    #[inline]
+    fn set_flags(&mut self, active: bool, ended: bool) {
+        self.tag = (self.tag & !(ACTIVE | ENDED))
+            | if active { ACTIVE } else { 0 }
+            | if ended { ENDED } else { 0 };
     }
 }
 
@@ -1166,7 +1208,8 @@ impl ContactTable {
                     slots.extend(records[range.clone()].iter().map(
                         |&(_, _, cand, point, state)| {
                             let mut slot = Slot::new(cand);
-                            (slot.active, slot.point, slot.state) = (true, point, state);
+                            slot.set_flags(true, false);
+                            (slot.point, slot.state) = (point, state);
                             slot
                         },
                     ));
@@ -1225,7 +1268,7 @@ impl ContactTable {
         self.pairs_slots().flat_map(move |(p, slots)| {
             slots
                 .iter()
-                .filter(|s| s.active || s.ended)
+                .filter(|s| s.active() || s.ended())
                 .map(move |s| view_of(p, s))
         })
     }
@@ -1245,7 +1288,7 @@ impl ContactTable {
                 let mut acc = init();
                 for (ps, b) in pairs.chunks(PAIR_CHUNK).zip(blocks) {
                     for p in ps {
-                        for s in b.slots(p).iter().filter(|s| s.active || s.ended) {
+                        for s in b.slots(p).iter().filter(|s| s.active() || s.ended()) {
                             fold(&mut acc, view_of(p, s));
                         }
                     }
@@ -1268,7 +1311,7 @@ fn view_of(p: &Pair, s: &Slot) -> SubContactView {
         normal_force: s.state.normal_force,
         dissipated_normal: s.dissipated[0],
         dissipated_friction: s.dissipated[1],
-        ended: s.ended,
+        ended: s.ended(),
     }
 }
 
@@ -1529,7 +1572,7 @@ impl Keys {
 /// `orphans`: the history can go.
 #[inline]
 fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
-    slot.ended = false;
+    slot.set_flags(slot.active(), false);
     slot.dissipated = [0.0; 2];
     orphans.extend(slot.entity.take());
 }
@@ -1597,11 +1640,11 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     let mut spent = false;
     loop {
         let (c, far) = match (cands.get(a), slots.get(k)) {
-            (Some(l), h) if h.is_none_or(|h| h.cand >= l.candidate()) => {
+            (Some(l), h) if h.is_none_or(|h| h.key() >= l.key()) => {
                 a += 1;
-                (l.candidate(), l.gap(step) > moved)
+                (l.key(), l.gap(step) > moved)
             }
-            (_, Some(h)) if h.active => (h.cand, false),
+            (_, Some(h)) if h.active() => (h.key(), false),
             (_, Some(_)) => {
                 quiet(slots.at(k), orphans);
                 spent = true;
@@ -1611,19 +1654,19 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
             _ => break, // neither a candidate nor a history left
         };
         let (has, was_active) = match slots.get(k) {
-            Some(h) if h.cand == c => (true, h.active),
+            Some(h) if h.key() == c => (true, h.active()),
             _ => (false, false),
         };
         // An active one is always evaluated: it may end in this step.
         let touching = if far && !was_active {
             None
         } else {
-            evaluate(&si, &sj, c)
+            evaluate(&si, &sj, candidate_of(c))
         };
         match touching {
             Some(g) => {
                 if !has {
-                    slots.insert(k, Slot::new(c));
+                    slots.insert(k, Slot::new(candidate_of(c)));
                 }
                 let slot = slots.at(k);
                 k += 1;
@@ -1637,8 +1680,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                     stiffness_share: share,
                 };
                 let r = entry.law.respond(&kin, &mut slot.state);
-                slot.active = true;
-                slot.ended = false;
+                slot.set_flags(true, false);
                 slot.point = g.point;
                 slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
                 force += r.force;
@@ -1660,8 +1702,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 let wt = -0.5 * st.tangential_force.dot(&v) * ctx.dt;
                 slot.dissipated = [wn + st.stored_normal, wt + st.stored_tangential];
                 slot.state = ContactState::default();
-                slot.active = false;
-                slot.ended = true;
+                slot.set_flags(false, true);
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
             }
@@ -1674,7 +1715,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         }
     }
     if spent {
-        slots.retain(|s| s.active || s.ended);
+        slots.retain(|s| s.active() || s.ended());
     }
     (*force_out, *torque_i, *torque_j) = (force, ti, tj);
     pair.active = active;
@@ -1725,7 +1766,7 @@ mod tests {
         for (k, &c) in all.iter().enumerate() {
             let gap = gaps[k % gaps.len()];
             let e = Entry::new(&Listed { candidate: c, gap }, step);
-            assert_eq!(e.candidate(), c);
+            assert_eq!(candidate_of(e.key()), c);
             let g = e.gap(step);
             assert!(g <= Real::from(gap).max(0.0), "{g} above {gap}");
             assert!(
@@ -1746,7 +1787,7 @@ mod tests {
             })
             .collect();
         entries.sort_by_key(|e| e.0);
-        let sorted: Vec<Candidate> = entries.iter().map(|e| e.candidate()).collect();
+        let sorted: Vec<Candidate> = entries.iter().map(|e| candidate_of(e.key())).collect();
         let mut expected = all.clone();
         expected.sort();
         assert_eq!(sorted, expected);
@@ -1754,8 +1795,11 @@ mod tests {
 
     fn features(b: &Block, p: &Pair) -> (Vec<u32>, Vec<u32>) {
         (
-            b.cands(p).iter().map(|l| l.candidate().feature_i).collect(),
-            b.slots(p).iter().map(|s| s.cand.feature_i).collect(),
+            b.cands(p)
+                .iter()
+                .map(|l| candidate_of(l.key()).feature_i)
+                .collect(),
+            b.slots(p).iter().map(|s| s.cand().feature_i).collect(),
         )
     }
 
@@ -1815,7 +1859,7 @@ mod tests {
             span: &mut near[pairs[1].near as usize].slots,
             dead: &mut dead[2],
         }
-        .retain(|s| s.cand.feature_i != 5);
+        .retain(|s| s.cand().feature_i != 5);
         b.release_if_empty(&mut pairs[1]);
         assert!(pairs[1].is_far());
         assert_eq!(b.dead, unused(&b, &pairs));
