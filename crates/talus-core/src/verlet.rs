@@ -40,6 +40,9 @@ pub(crate) const BODY_CHUNK: usize = 64;
 /// Bodies per parallel work item of the level-1 search.
 const FIND_CHUNK: usize = 512;
 
+/// Old blocks released by a layout walk between two hand-backs of the free heap pages.
+const RELEASE_EVERY: usize = 32;
+
 /// Bits of each cell coordinate in the level-1 grid's key (three in 64 bits).
 const CELL_BITS: u32 = 21;
 
@@ -1016,7 +1019,9 @@ impl ContactTable {
                 while released < b {
                     old.blocks[released] = Block::default();
                     released += 1;
-                    if released % 32 == 0 {
+                    if released.is_multiple_of(RELEASE_EVERY) {
+                        // Otherwise the new blocks take fresh pages while the released ones stay
+                        // resident: the peak would hold both layouts.
                         crate::heap::release_free_heap();
                     }
                 }
