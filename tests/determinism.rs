@@ -111,3 +111,21 @@ fn restart_from_checkpoint_is_bit_identical() {
     assert_eq!(a.dissipated().to_bits(), b.dissipated().to_bits());
     assert_eq!(a.stored_elastic.to_bits(), b.stored_elastic.to_bits());
 }
+
+#[test]
+fn a_checkpoint_naming_a_missing_feature_is_refused_before_anything_changes() {
+    let mut heap = common::build("heap-50.ron", &[]);
+    heap.sim.advance(12_000, &mut []);
+    let mut snap = heap.sim.snapshot();
+    assert!(!snap.contacts.is_empty());
+    snap.contacts[0].feature_i = 1 << 20; // no brick has that many features
+    let mut other = common::build("heap-50.ron", &[]);
+    let before = other.sim.world().len();
+    let err = other.sim.restore(&snap).unwrap_err();
+    assert!(err.contains("names a feature"), "{err}");
+    assert_eq!(
+        other.sim.world().len(),
+        before,
+        "the world was left as it was"
+    );
+}

@@ -238,11 +238,26 @@ impl Simulation {
                 return Err("a body refers to a missing shape or material".into());
             }
         }
+        let shapes = (snap.shapes.iter())
+            .map(ShapeRecord::shape)
+            .collect::<Result<Vec<_>, _>>()?;
+        let shape_of = |b: u32| &shapes[snap.bodies[b as usize].shape as usize];
         for c in &snap.contacts {
             if c.i >= c.j || c.j >= nb {
                 return Err(format!(
                     "contact ({}, {}) does not name two bodies in order",
                     c.i, c.j
+                ));
+            }
+            let cand = Candidate {
+                kind: c.kind,
+                feature_i: c.feature_i,
+                feature_j: c.feature_j,
+            };
+            if !crate::verlet::candidate_fits(&cand, shape_of(c.i), shape_of(c.j)) {
+                return Err(format!(
+                    "contact ({}, {}) names a feature its bodies do not have: {:?} {} / {}",
+                    c.i, c.j, c.kind, c.feature_i, c.feature_j
                 ));
             }
         }
@@ -256,8 +271,7 @@ impl Simulation {
         let free = snap.bodies.iter().filter(|b| b.support.is_none()).count();
         self.reserve_bodies(free as u32);
         let base = self.shape_count() as u32;
-        for r in &snap.shapes {
-            let shape = r.shape()?;
+        for shape in shapes {
             self.add_shape(shape);
         }
         for b in &snap.bodies {

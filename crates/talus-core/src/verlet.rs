@@ -359,9 +359,27 @@ pub(crate) struct Entry(u64);
 /// candidates do.
 #[inline]
 fn key_of(c: Candidate) -> u64 {
+    debug_assert!(c.feature_i < 1 << FEATURE_BITS && c.feature_j < 1 << FEATURE_BITS);
     ((c.kind as u64) << (2 * FEATURE_BITS))
         | (u64::from(c.feature_i) << FEATURE_BITS)
         | u64::from(c.feature_j)
+}
+
+/// Whether the features of `c` exist on shapes `a` (body `i`) and `b` (body `j`).
+pub(crate) fn candidate_fits(c: &Candidate, a: &SpheroPolyhedron, b: &SpheroPolyhedron) -> bool {
+    use SubContactKind::*;
+    let v = |s: &SpheroPolyhedron| s.vertices().len();
+    let e = |s: &SpheroPolyhedron| s.edges().len();
+    let f = |s: &SpheroPolyhedron| s.face_count();
+    let (ni, nj) = match c.kind {
+        VertexVertex => (v(a), v(b)),
+        VertexEdge => (v(a), e(b)),
+        EdgeVertex => (e(a), v(b)),
+        EdgeEdge => (e(a), e(b)),
+        VertexFace => (v(a), f(b)),
+        FaceVertex => (f(a), v(b)),
+    };
+    (c.feature_i as usize) < ni && (c.feature_j as usize) < nj
 }
 
 /// The candidate of a key.
@@ -399,7 +417,9 @@ impl Entry {
     }
 }
 
-/// The gap step (m) of the entries of level-2 lists of margin `margin` (m).
+/// The gap step (m) of the entries of level-2 lists of margin `margin` (m). Entries decode
+/// with the margin they were listed with: the margin is fixed for the life of a simulation
+/// (a settable margin would have to mark every pair stale).
 #[inline]
 fn gap_step(margin: Real) -> Real {
     margin / GAP_STEPS as Real
@@ -564,7 +584,7 @@ pub(crate) struct Near {
     pub torque_j: Vector,
     /// The level-2 list in the block's `cands`: feature pairs within the margin at the last
     /// refresh, sorted, each with its gap then (no history, so that the many candidates that
-    /// never touch cost 16 bytes).
+    /// never touch cost 8 bytes).
     cands: Span,
     /// The sub-contacts with a history in the block's `slots`, sorted by candidate: every
     /// active one is among the candidates.
@@ -574,8 +594,8 @@ pub(crate) struct Near {
 /// The near records, candidates and histories of the pairs of one chunk of [`PAIR_CHUNK`]
 /// pairs, each kind in one buffer, laid out in pair order at every level-1 rebuild: the
 /// evaluation walks them forward (no pointer chasing), and a chunk's evaluation owns its block.
-/// A list that outgrows its room moves to the end of its buffer; the block is compacted when the
-/// entries left behind outnumber the live ones.
+/// A list that outgrows its room moves to the end of its buffer; the block is compacted, in
+/// place, when more than an eighth of a buffer is unused (left behind, or spare room).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Block {
     near: Vec<Near>,
@@ -589,7 +609,7 @@ pub(crate) struct Block {
     orphans: Vec<hecs::Entity>,
 }
 
-/// Grows `v` by at least `more` entries, by an eighth of its length at least (amortised appends
+/// Grows `v` by at least `more` entries, by a 32nd of its length at least (amortised appends
 /// without doubling the buffer).
 fn grow<T>(v: &mut Vec<T>, more: usize) {
     if v.capacity() - v.len() < more {
@@ -694,7 +714,7 @@ impl Block {
         }
     }
 
-    /// Whether the unused entries outnumber the live ones in some buffer.
+    /// Whether more than an eighth of some buffer is unused.
     fn wants_compaction(&self) -> bool {
         let worth = |dead: usize, len: usize| dead >= 16 && 8 * dead > len;
         worth(self.dead[0], self.near.len())
@@ -1479,7 +1499,13 @@ fn find_pairs(
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let k = key([c.x + dx, c.y + dy, c.z + dz]);
+                    // Wrapping: the key is modulo 2^21 anyway (saturated coordinates of a body
+                    // sent to infinity must not overflow).
+                    let k = key([
+                        c.x.wrapping_add(dx),
+                        c.y.wrapping_add(dy),
+                        c.z.wrapping_add(dz),
+                    ]);
                     let lo = keyed.partition_point(|e| e.0 < k);
                     for &(kk, j) in &keyed[lo..] {
                         if kk != k {
@@ -1543,7 +1569,10 @@ fn find_pairs(
         }
     }
     keys.below.sort_unstable();
-    debug_assert!(keys.iter().is_sorted());
+    debug_assert!(
+        keys.iter().is_sorted_by(|a, b| a < b),
+        "sorted, no key twice"
+    );
     keys
 }
 
