@@ -365,6 +365,17 @@ fn key_of(c: Candidate) -> u64 {
         | u64::from(c.feature_j)
 }
 
+/// The candidate of a key.
+#[inline]
+fn candidate_of(key: u64) -> Candidate {
+    const MASK: u64 = (1 << FEATURE_BITS) - 1;
+    Candidate {
+        kind: KINDS[(key >> (2 * FEATURE_BITS)) as usize],
+        feature_i: ((key >> FEATURE_BITS) & MASK) as u32,
+        feature_j: (key & MASK) as u32,
+    }
+}
+
 /// Whether the features of `c` exist on shapes `a` (body `i`) and `b` (body `j`).
 pub(crate) fn candidate_fits(c: &Candidate, a: &SpheroPolyhedron, b: &SpheroPolyhedron) -> bool {
     use SubContactKind::*;
@@ -380,17 +391,6 @@ pub(crate) fn candidate_fits(c: &Candidate, a: &SpheroPolyhedron, b: &SpheroPoly
         FaceVertex => (f(a), v(b)),
     };
     (c.feature_i as usize) < ni && (c.feature_j as usize) < nj
-}
-
-/// The candidate of a key.
-#[inline]
-fn candidate_of(key: u64) -> Candidate {
-    const MASK: u64 = (1 << FEATURE_BITS) - 1;
-    Candidate {
-        kind: KINDS[(key >> (2 * FEATURE_BITS)) as usize],
-        feature_i: ((key >> FEATURE_BITS) & MASK) as u32,
-        feature_j: (key & MASK) as u32,
-    }
 }
 
 impl Entry {
