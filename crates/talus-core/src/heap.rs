@@ -6,9 +6,9 @@
 
 /// Returns the whole free pages of the heap to the system (Linux with glibc; nothing elsewhere).
 /// Costs a walk over the allocator's free lists, a fraction of a millisecond for the 25000-brick
-/// bench; a level-1 rebuild calls it before its layout walk, every 32 old blocks during it and
-/// once after (15 times at 25000 bricks), and the pages it hands back are faulted in again as
-/// the new layout is written.
+/// bench; the layout walk of a level-1 rebuild calls it before, every 32 old blocks during and
+/// after the walk (15 times at 25000 bricks), and the pages it hands back are faulted in again
+/// as the new layout is written.
 pub fn release_free_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {

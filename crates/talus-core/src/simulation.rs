@@ -797,9 +797,6 @@ impl Simulation {
                 margins,
                 &mut s.despawn,
             );
-            // The old layout was freed: its pages go back, so that the resident memory follows
-            // the lists instead of their high-water mark.
-            crate::heap::release_free_heap();
             s.list_valid = true;
             s.rebuilds += 1;
             s.motion_centre = Vector::zeros(); // displacements count from here again

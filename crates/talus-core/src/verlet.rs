@@ -422,7 +422,7 @@ impl Entry {
 /// (a settable margin would have to mark every pair stale).
 #[inline]
 fn gap_step(margin: Real) -> Real {
-    margin / GAP_STEPS as Real
+    margin * (1.0 / GAP_STEPS as Real) // a product: it is taken for every pair at every step
 }
 
 /// One sub-contact with its history: active, or ended and still mirrored by an entity. 152
@@ -1024,7 +1024,12 @@ impl ContactTable {
     /// Lays the detached records out in new blocks, in the order of the (possibly reordered)
     /// pair list. The pairs must have kept their relative order: an old block is released as
     /// soon as the walk has passed it, so that the records are never held twice.
+    ///
+    /// The heap's free pages are handed back before the walk, every [`RELEASE_EVERY`] old
+    /// blocks during it and after it: otherwise the new blocks take fresh pages while the
+    /// released ones stay resident, and the peak holds both layouts.
     fn attach(&mut self, mut old: Detached) {
+        crate::heap::release_free_heap();
         let mut blocks = Vec::with_capacity(self.pairs.len().div_ceil(PAIR_CHUNK));
         let mut released = 0;
         for chunk in self.pairs.chunks_mut(PAIR_CHUNK) {
@@ -1040,8 +1045,6 @@ impl ContactTable {
                     old.blocks[released] = Block::default();
                     released += 1;
                     if released.is_multiple_of(RELEASE_EVERY) {
-                        // Otherwise the new blocks take fresh pages while the released ones stay
-                        // resident: the peak would hold both layouts.
                         crate::heap::release_free_heap();
                     }
                 }
@@ -1051,6 +1054,8 @@ impl ContactTable {
             blocks.push(block);
         }
         self.blocks = blocks;
+        drop(old);
+        crate::heap::release_free_heap();
     }
 
     /// Rebuilds level 1 for the current positions; pairs that remain keep their candidates and
@@ -1122,7 +1127,7 @@ impl ContactTable {
             .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
         drop(born);
         // Incidence lists, for the deterministic reduction of forces onto bodies (their buffers
-        // reused).
+        // reused when large enough).
         let (pairs, count) = (&self.pairs, &mut self.incidence_start);
         count.clear();
         count.resize(bodies.len() + 1, 0);
@@ -1160,9 +1165,7 @@ impl ContactTable {
             b.turned = 0.0;
         }
         // The blocks are laid out last, into the heap's pages that the temporaries above and
-        // the lists' growth since the last rebuild left free (handed back first, so that the
-        // new layout is not placed above them).
-        crate::heap::release_free_heap();
+        // the lists' growth since the last rebuild left free.
         self.attach(old);
     }
 
