@@ -17,7 +17,8 @@ use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
 use crate::observer::{Observer, StepView};
 use crate::verlet::{
-    matrix, BodyState, ContactTable, EvalContext, Features, LawEntry, Margins, ShapeEntry,
+    f32_above, matrix, BodyKind, BodyState, ContactTable, EvalContext, Features, LawEntry, Margins,
+    ShapeEntry,
 };
 use crate::{Real, Rotation, Vector};
 use hecs::Entity;
@@ -97,6 +98,9 @@ pub(crate) struct Solver {
     pub time: Real,
     pub steps: u64,
     pub shapes: Vec<ShapeEntry>,
+    /// What bodies share (material, mass properties), indexed by [`BodyState::kind`]: laid
+    /// out with the bodies.
+    pub kinds: Vec<BodyKind>,
     pub materials: Vec<String>,
     pub laws: Vec<LawEntry>,
     /// Law index for each material class.
@@ -175,6 +179,7 @@ impl Simulation {
                 time: 0.0,
                 steps: 0,
                 shapes: Vec::new(),
+                kinds: Vec::new(),
                 ledger: EnergyLedger::new(n),
                 class_law: vec![None; n * n],
                 materials,
@@ -441,8 +446,9 @@ impl Simulation {
         for i in 0..s.bodies.len() {
             for j in i + 1..s.bodies.len() {
                 let (bi, bj) = (&s.bodies[i], &s.bodies[j]);
-                if bi.support && bj.support
-                    || s.class_law[s.ledger.class(bi.material, bj.material)].is_none()
+                let (ki, kj) = (&s.kinds[bi.kind as usize], &s.kinds[bj.kind as usize]);
+                if ki.support && kj.support
+                    || s.class_law[s.ledger.class(ki.material, kj.material)].is_none()
                 {
                     continue;
                 }
@@ -491,7 +497,10 @@ impl Simulation {
             }
         }
         vec![
-            ("body_states", bytes(&s.bodies) + bytes(&s.order)),
+            (
+                "body_states",
+                bytes(&s.bodies) + bytes(&s.order) + bytes(&s.kinds),
+            ),
             (
                 "vertices",
                 bytes(&s.feats.vertices) + bytes(&s.feats.offsets),
@@ -662,7 +671,18 @@ impl Simulation {
             }
             s.table.renumber(&map, &mut s.ledger, &mut s.despawn);
             s.table.invalidate();
-            s.bodies = order.iter().map(|&e| body_state(&self.world, e)).collect();
+            // Bodies that share material and mass properties share a kind.
+            let mut index = std::collections::BTreeMap::new();
+            s.kinds.clear();
+            s.bodies = Vec::with_capacity(order.len());
+            for &e in &order {
+                let (mut b, kind) = body_state(&self.world, e);
+                b.kind = *index.entry(kind.key()).or_insert_with(|| {
+                    s.kinds.push(kind);
+                    (s.kinds.len() - 1) as u32
+                });
+                s.bodies.push(b);
+            }
             s.order = order;
             s.feats = Features::layout(&s.bodies, &s.shapes);
             s.table.anchors = s.bodies.iter().map(|b| b.pos).collect();
@@ -676,7 +696,7 @@ impl Simulation {
                 .reduce(Real::min);
         } else {
             for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
-                let fresh = body_state(&self.world, e);
+                let (fresh, _) = body_state(&self.world, e);
                 (b.pos, b.rot, b.vel, b.angvel, b.angmom, b.force, b.torque) = (
                     fresh.pos,
                     fresh.rot,
@@ -718,6 +738,15 @@ impl Simulation {
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
+        // Room for the new mirrors at once, and as many again for those to come: spawned one at
+        // a time, the storage grows by doubling, and each doubling holds the old copy and the
+        // new one at once (after a restore, the process's peak). Room not yet written takes no
+        // memory.
+        let new = (s.table.pairs_slots())
+            .flat_map(|(_, slots)| slots)
+            .filter(|slot| slot.active() && slot.entity.is_none())
+            .count() as u32;
+        self.world.reserve::<(SubContact,)>(new.saturating_mul(2));
         let (order, world) = (&s.order, &mut self.world);
         s.table.for_each_slot_mut(|p, slot| {
             if slot.active() {
@@ -752,30 +781,38 @@ impl Simulation {
         let g = s.settings.gravity;
         let t0 = Instant::now();
         // First half-kick and drift, world vertices and the list's motion bounds: one pass.
+        let kinds = &s.kinds;
+        // The rotation bound is accumulated in single precision, rounded up.
+        let turn = |b: &mut BodyState, angle: Real| {
+            b.turned = f32_above(Real::from(b.turned) + angle);
+        };
         let motion = s.feats.move_all(
             &mut s.bodies,
             &s.table.anchors,
             &s.shapes,
+            kinds,
             s.motion_centre,
             |b| {
-                if b.support {
+                let k = &kinds[b.kind as usize];
+                if k.support {
                     b.pos += b.vel * dt;
                     b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
-                    b.turned += b.angvel.norm() * dt;
+                    turn(b, b.angvel.norm() * dt);
                     return b.rmat();
                 }
-                b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+                let inv_inertia = &k.inv_inertia;
+                b.vel += (b.force * k.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
                 b.pos += b.vel * dt;
                 // Orientation: turn by the angular velocity at mid-rotation, for second order.
-                let w0 = BodyState::apply_inv_inertia(&b.rmat(), &b.inv_inertia, &b.angmom);
+                let w0 = BodyState::apply_inv_inertia(&b.rmat(), inv_inertia, &b.angmom);
                 let mid = Rotation::from_scaled_axis(w0 * (0.5 * dt)) * b.rot;
-                let wm = BodyState::apply_inv_inertia(&matrix(&mid), &b.inv_inertia, &b.angmom);
+                let wm = BodyState::apply_inv_inertia(&matrix(&mid), inv_inertia, &b.angmom);
                 b.rot = Rotation::from_scaled_axis(wm * dt) * b.rot;
                 b.rot.renormalize();
                 let r = b.rmat();
-                b.turned += wm.norm() * dt;
-                b.angvel = BodyState::apply_inv_inertia(&r, &b.inv_inertia, &b.angmom);
+                turn(b, wm.norm() * dt);
+                b.angvel = BodyState::apply_inv_inertia(&r, inv_inertia, &b.angmom);
                 r
             },
         );
@@ -792,6 +829,7 @@ impl Simulation {
                 &mut s.bodies,
                 &s.feats,
                 &s.shapes,
+                &s.kinds,
                 &s.class_law,
                 &mut s.ledger,
                 margins,
@@ -808,17 +846,20 @@ impl Simulation {
             bodies: &s.bodies,
             feats: &s.feats,
             shapes: &s.shapes,
+            kinds: &s.kinds,
             laws: &s.laws,
             dt,
             margin: margins.subcontact,
         };
         s.table.evaluate(&ctx, s.ledger.class_count());
         // Forces onto bodies and the second half-kick: one pass.
+        let kinds = &s.kinds;
         s.table.reduce_onto(&mut s.bodies, |b| {
-            if !b.support {
-                b.vel += (b.force * b.inv_mass + g) * (0.5 * dt);
+            let k = &kinds[b.kind as usize];
+            if !k.support {
+                b.vel += (b.force * k.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);
-                b.angvel = BodyState::apply_inv_inertia(&b.rmat(), &b.inv_inertia, &b.angmom);
+                b.angvel = BodyState::apply_inv_inertia(&b.rmat(), &k.inv_inertia, &b.angmom);
             }
         });
         s.table.book(&mut s.ledger);
@@ -892,8 +933,8 @@ fn component_size(t: std::any::TypeId) -> usize {
     .map_or(0, |(_, s)| *s)
 }
 
-/// The solver's view of one entity.
-fn body_state(world: &hecs::World, e: Entity) -> BodyState {
+/// The solver's view of one entity: its dense state (kind not yet set) and its kind.
+fn body_state(world: &hecs::World, e: Entity) -> (BodyState, BodyKind) {
     let pose = *world.get::<&Pose>(e).expect("body has a Pose");
     let vel = world.get::<&Velocity>(e).map(|v| *v).unwrap_or_default();
     let shape = world.get::<&ShapeRef>(e).expect("body has a ShapeRef").0;
@@ -920,7 +961,7 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
         }
         None => Vector::zeros(),
     };
-    BodyState {
+    let state = BodyState {
         pos: pose.position,
         rot: pose.orientation,
         vel: vel.linear,
@@ -928,13 +969,17 @@ fn body_state(world: &hecs::World, e: Entity) -> BodyState {
         angmom,
         force: cf.force,
         torque: cf.torque,
+        shape,
+        kind: 0,
+        turned: 0.0,
+        support_slack: 0.0,
+    };
+    let kind = BodyKind {
+        material,
+        support,
         mass,
         inv_mass,
         inv_inertia,
-        shape,
-        material,
-        support,
-        turned: 0.0,
-        support_slack: 0.0,
-    }
+    };
+    (state, kind)
 }

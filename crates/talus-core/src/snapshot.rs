@@ -163,6 +163,7 @@ impl Simulation {
             .iter()
             .zip(&s.bodies)
             .map(|(&e, b)| {
+                let kind = &s.kinds[b.kind as usize];
                 let support = world.get::<&Support>(e).ok().map(|sp| sp.removed_at);
                 let name = world.get::<&Name>(e).ok().map(|n| n.0.clone());
                 let q = b.rot.quaternion();
@@ -170,12 +171,12 @@ impl Simulation {
                     support: support.map(|_| name.unwrap_or_default()),
                     removed_at: support.flatten(),
                     shape: b.shape,
-                    material: b.material,
+                    material: kind.material,
                     position: a3(&b.pos),
                     orientation: [q.w, q.i, q.j, q.k],
                     velocity: a3(&b.vel),
                     angular_velocity: a3(&b.angvel),
-                    mass: (!b.support).then_some(b.mass),
+                    mass: (!kind.support).then_some(kind.mass),
                     inertia: world.get::<&Inertia>(e).ok().map(|i| a3(&i.principal)),
                     force: a3(&b.force),
                     torque: a3(&b.torque),
@@ -339,7 +340,8 @@ impl Simulation {
         s.steps = snap.steps;
         (s.time_origin, s.step_origin) = (snap.time, snap.steps);
         s.ledger = snap.ledger.clone();
-        s.table.inject(records, &s.bodies, &s.ledger, &s.class_law);
+        s.table
+            .inject(records, &s.bodies, &s.kinds, &s.ledger, &s.class_law);
         Ok(())
     }
 }

@@ -84,54 +84,76 @@ impl ShapeEntry {
     }
 }
 
-/// Dynamic state of one body in the solver's dense arrays: four cache lines.
+/// Dynamic state of one body in the solver's dense arrays: three cache lines.
 ///
 /// Laid out by use: the first line holds what the Verlet criteria read for every pair at every
-/// step (position, accumulated rotation, shape) with the velocity, the second the rest of what a
-/// contact evaluation reads; integration-only fields come last. The rotation matrix is not
-/// stored: it is cheaper to compute from the quaternion than to fetch.
+/// step (position, accumulated rotation, shape) with the velocity and the body's kind, the
+/// second the rest of what a contact evaluation reads (angular velocity, orientation);
+/// integration-only fields come last. What bodies share (material, mass, inertia) is in their
+/// [`BodyKind`]. The rotation matrix is not stored: it is cheaper to compute from the
+/// quaternion than to fetch.
 #[derive(Clone, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct BodyState {
     /// Position of the centre of mass (m).
     pub pos: Vector,
-    /// Accumulated rotation angle (rad) since the last level-1 rebuild: the sum of the angles
-    /// turned at each step, a bound on the rotation between any two instants since. Counted
-    /// from zero again at each rebuild, so that it stays small and the pairs' single-precision
-    /// references to it stay exact enough.
-    pub turned: Real,
     /// Velocity of the centre of mass (m/s).
     pub vel: Vector,
+    /// Accumulated rotation angle (rad) since the last level-1 rebuild, rounded up at each
+    /// step: a bound on the rotation between any two instants since. Counted from zero again
+    /// at each rebuild, so that it stays small and single precision is enough.
+    pub turned: f32,
+    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild,
+    /// rounded down.
+    pub support_slack: f32,
     /// Index in the shape table.
     pub shape: u32,
-    /// Index in the material table.
-    pub material: u16,
-    /// A support (infinite mass, prescribed motion).
-    pub support: bool,
+    /// Index in the kind table (material, mass properties).
+    pub kind: u32,
     /// Angular velocity (rad/s), world frame.
     pub angvel: Vector,
     /// Orientation (body to world).
     pub rot: Rotation,
-    /// Mass (kg); infinite for a support.
-    pub mass: Real,
     /// Angular momentum about the centre of mass (kg m^2/s), world frame.
     pub angmom: Vector,
     /// Contact force (N) of the last evaluation.
     pub force: Vector,
-    /// 1 / mass (1/kg); 0 for a support.
-    pub inv_mass: Real,
     /// Contact torque (N m) of the last evaluation.
     pub torque: Vector,
-    /// Inverse principal moments of inertia (1/(kg m^2)), body frame.
-    pub inv_inertia: Vector,
-    /// Least gap (m) to a support this body was not paired with at the last level-1 rebuild.
-    pub support_slack: Real,
 }
 
 // What every pair reads at every step shares one cache line, what an evaluation reads two.
-const _: () = assert!(std::mem::offset_of!(BodyState, support) < 64);
-const _: () = assert!(std::mem::offset_of!(BodyState, mass) + 8 <= 128);
-const _: () = assert!(std::mem::size_of::<BodyState>() == 256);
+const _: () = assert!(std::mem::offset_of!(BodyState, kind) + 4 <= 64);
+const _: () = assert!(std::mem::offset_of!(BodyState, rot) + 32 <= 128);
+const _: () = assert!(std::mem::size_of::<BodyState>() == 192);
+
+/// What the bodies of one kind share: a packing has a few kinds (one per material and mass
+/// properties; all its bricks are often one), so the dense state holds only the kind's index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BodyKind {
+    /// Index in the material table.
+    pub material: u16,
+    /// A support (infinite mass, prescribed motion).
+    pub support: bool,
+    /// Mass (kg); infinite for a support.
+    pub mass: Real,
+    /// 1 / mass (1/kg); 0 for a support.
+    pub inv_mass: Real,
+    /// Inverse principal moments of inertia (1/(kg m^2)), body frame; 0 for a support.
+    pub inv_inertia: Vector,
+}
+
+impl BodyKind {
+    /// The kind's identity: every field, bit for bit.
+    pub fn key(&self) -> (u16, bool, [u64; 5]) {
+        let v = &self.inv_inertia;
+        (
+            self.material,
+            self.support,
+            [self.mass, self.inv_mass, v.x, v.y, v.z].map(Real::to_bits),
+        )
+    }
+}
 
 impl BodyState {
     /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and rotation matrix `r`.
@@ -153,24 +175,28 @@ pub(crate) fn matrix(q: &Rotation) -> Matrix3 {
     q.to_rotation_matrix().into_inner()
 }
 
-/// World-frame vertices of every body, in one flat buffer; body `b` starts at `offsets[b]`.
+/// World-frame vertices of every body, in one flat buffer; body `b` starts at `offsets[b]`
+/// (`u32`: fewer than 2^32 vertices in all).
 #[derive(Debug, Default)]
 pub(crate) struct Features {
     pub vertices: Vec<Vector>,
-    pub offsets: Vec<usize>,
+    pub offsets: Vec<u32>,
 }
 
 impl Features {
     pub fn layout(bodies: &[BodyState], shapes: &[ShapeEntry]) -> Self {
         let mut offsets = Vec::with_capacity(bodies.len() + 1);
-        let mut off = 0;
+        let mut off = 0u32;
         for b in bodies {
             offsets.push(off);
-            off += shapes[b.shape as usize].vertex_count;
+            off = u32::try_from(shapes[b.shape as usize].vertex_count)
+                .ok()
+                .and_then(|n| off.checked_add(n))
+                .expect("fewer than 2^32 vertices in all");
         }
         offsets.push(off);
         Features {
-            vertices: vec![Vector::zeros(); off],
+            vertices: vec![Vector::zeros(); off as usize],
             offsets,
         }
     }
@@ -186,7 +212,7 @@ impl Features {
             shape,
             position: body.pos,
             rotation: body.rmat(),
-            vertices: &self.vertices[self.offsets[b]..self.offsets[b + 1]],
+            vertices: &self.vertices[self.offsets[b] as usize..self.offsets[b + 1] as usize],
         }
     }
 
@@ -201,13 +227,14 @@ impl Features {
         bodies: &mut [BodyState],
         anchors: &[Vector],
         shapes: &[ShapeEntry],
+        kinds: &[BodyKind],
         centre: Vector,
         drift: impl Fn(&mut BodyState) -> Matrix3 + Sync,
     ) -> MotionBounds {
         let bounds: Vec<usize> = (0..bodies.len())
             .step_by(BODY_CHUNK)
             .chain([bodies.len()])
-            .map(|b| self.offsets[b])
+            .map(|b| self.offsets[b] as usize)
             .collect();
         let blocks = split_by(&mut self.vertices, bounds.into_iter());
         let offsets = &self.offsets;
@@ -216,15 +243,16 @@ impl Features {
             .zip(blocks.into_par_iter())
             .enumerate()
             .map(|(c, (chunk, v))| {
-                let base = offsets[c * BODY_CHUNK];
+                let base = offsets[c * BODY_CHUNK] as usize;
                 let mut motion = MotionBounds::new(centre);
                 for (k, b) in chunk.iter_mut().enumerate() {
                     let r = drift(b);
                     let at = c * BODY_CHUNK + k;
                     let shape = &shapes[b.shape as usize];
-                    let (o, end) = (offsets[at], offsets[at + 1]);
+                    let (o, end) = (offsets[at] as usize, offsets[at + 1] as usize);
                     pose_into(&shape.shape, &b.pos, &r, &mut v[o - base..end - base]);
-                    motion.add(b, &anchors[at], shape.core_radius);
+                    let support = kinds[b.kind as usize].support;
+                    motion.add(b, support, &anchors[at], shape.core_radius);
                 }
                 motion
             })
@@ -263,16 +291,16 @@ impl MotionBounds {
     }
 
     #[inline]
-    fn add(&mut self, b: &BodyState, anchor: &Vector, core_radius: Real) {
+    fn add(&mut self, b: &BodyState, support: bool, anchor: &Vector, core_radius: Real) {
         let d = b.pos - anchor;
-        let turned = b.turned * core_radius;
-        if b.support {
+        let turned = Real::from(b.turned) * core_radius;
+        if support {
             self.support_moved = self.support_moved.max(d.norm() + turned);
         } else {
             self.lo = self.lo.inf(&d);
             self.hi = self.hi.sup(&d);
             self.reach_most = self.reach_most.max((d - self.centre).norm() + turned);
-            self.slack_excess = self.slack_excess.max(d.norm() - b.support_slack);
+            self.slack_excess = (self.slack_excess).max(d.norm() - Real::from(b.support_slack));
         }
     }
 
@@ -527,10 +555,21 @@ const _: () = assert!(std::mem::size_of::<Pair>() == 40);
 
 /// The largest `f32` not above `x`.
 #[inline]
-fn f32_below(x: Real) -> f32 {
+pub(crate) fn f32_below(x: Real) -> f32 {
     let f = x as f32;
     if Real::from(f) > x {
         f.next_down()
+    } else {
+        f
+    }
+}
+
+/// The least `f32` not below `x`.
+#[inline]
+pub(crate) fn f32_above(x: Real) -> f32 {
+    let f = x as f32;
+    if Real::from(f) < x {
+        f.next_up()
     } else {
         f
     }
@@ -836,10 +875,14 @@ pub(crate) struct ContactTable {
     pub blocks: Vec<Block>,
     /// Positions of the bodies (m) at the last level-1 rebuild, for its criterion.
     pub anchors: Vec<Vector>,
-    /// Body `b`'s pairs: `incidence[incidence_start[b]..incidence_start[b + 1]]`, each entry
-    /// `pair << 1 | (1 if b is the pair's j)`, in increasing pair order.
-    pub incidence_start: Vec<u32>,
-    pub incidence: Vec<u32>,
+    /// The pairs whose first body is `b`: `pairs[pair_start[b]..pair_start[b + 1]]` (the pairs
+    /// are sorted by `(i, j)`).
+    pub pair_start: Vec<u32>,
+    /// The pairs whose second body is `b`, in increasing order:
+    /// `j_pairs[j_start[b]..j_start[b + 1]]`. They all come before `b`'s own (their first
+    /// body is below `b`), so that a body's pairs are summed in pair order.
+    pub j_start: Vec<u32>,
+    pub j_pairs: Vec<u32>,
     /// Per-chunk, per-class dissipation of the last step: `chunks x classes` entries.
     pub chunk_energy: Vec<[Real; 2]>,
     /// Level-2 refreshes since the start.
@@ -875,6 +918,7 @@ pub(crate) struct EvalContext<'a> {
     pub bodies: &'a [BodyState],
     pub feats: &'a Features,
     pub shapes: &'a [ShapeEntry],
+    pub kinds: &'a [BodyKind],
     pub laws: &'a [LawEntry],
     pub dt: Real,
     pub margin: Real,
@@ -944,20 +988,20 @@ impl ContactTable {
     /// applied to the body (in the same pass).
     pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
         let (pairs, blocks) = (&self.pairs, &self.blocks);
-        let (start, inc) = (&self.incidence_start, &self.incidence);
+        let (own, j_start, j_pairs) = (&self.pair_start, &self.j_start, &self.j_pairs);
+        let near = |k: usize| blocks[k / PAIR_CHUNK].near(&pairs[k]); // None: far, no force
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
-            for &e in &inc[start[b] as usize..start[b + 1] as usize] {
-                let k = (e >> 1) as usize;
-                let Some(n) = blocks[k / PAIR_CHUNK].near(&pairs[k]) else {
-                    continue; // a far pair: no force
-                };
-                if e & 1 == 0 {
-                    f += n.force;
-                    t += n.torque_i;
-                } else {
+            for &k in &j_pairs[j_start[b] as usize..j_start[b + 1] as usize] {
+                if let Some(n) = near(k as usize) {
                     f -= n.force;
                     t += n.torque_j;
+                }
+            }
+            for k in own[b] as usize..own[b + 1] as usize {
+                if let Some(n) = near(k) {
+                    f += n.force;
+                    t += n.torque_i;
                 }
             }
             body.force = f;
@@ -1065,6 +1109,7 @@ impl ContactTable {
         bodies: &mut [BodyState],
         feats: &Features,
         shapes: &[ShapeEntry],
+        kinds: &[BodyKind],
         class_law: &[Option<u16>],
         ledger: &mut EnergyLedger,
         margins: Margins,
@@ -1072,7 +1117,15 @@ impl ContactTable {
     ) {
         // Keys first (8 bytes a pair); the list is then updated in place, so that a rebuild
         // never holds two copies of it.
-        let keys = find_pairs(bodies, feats, shapes, class_law, ledger, margins.pair);
+        let keys = find_pairs(
+            bodies,
+            feats,
+            shapes,
+            kinds,
+            class_law,
+            ledger,
+            margins.pair,
+        );
         let old = self.detach(despawn);
         // Pairs that remain keep their candidates and histories; the others go.
         let mut next = keys.iter().peekable();
@@ -1114,7 +1167,10 @@ impl ContactTable {
                 r -= 1;
             } else {
                 let (i, j) = born[q - 1];
-                let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
+                let (a, b) = (
+                    &kinds[bodies[i as usize].kind as usize],
+                    &kinds[bodies[j as usize].kind as usize],
+                );
                 let class = ledger.class(a.material, b.material);
                 let law = class_law[class].expect("find_pairs keeps pairs with a law");
                 self.pairs[w] = Pair::new(i, j, class as u16, law, a.support || b.support);
@@ -1126,36 +1182,14 @@ impl ContactTable {
             .windows(2)
             .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)));
         drop(born);
-        // Incidence lists, for the deterministic reduction of forces onto bodies (their buffers
-        // reused when large enough).
-        let (pairs, count) = (&self.pairs, &mut self.incidence_start);
-        count.clear();
-        count.resize(bodies.len() + 1, 0);
-        for p in pairs {
-            count[p.i as usize + 1] += 1;
-            count[p.j as usize + 1] += 1;
-        }
-        for b in 0..bodies.len() {
-            count[b + 1] += count[b];
-        }
-        let mut fill = count.clone();
-        if self.incidence.capacity() < 2 * pairs.len() {
-            self.incidence = Vec::new(); // freed before the larger one is taken, not after
-        }
-        self.incidence.clear();
-        self.incidence.resize(2 * pairs.len(), 0);
-        for (k, p) in pairs.iter().enumerate() {
-            self.incidence[fill[p.i as usize] as usize] = (k as u32) << 1;
-            fill[p.i as usize] += 1;
-            self.incidence[fill[p.j as usize] as usize] = (k as u32) << 1 | 1;
-            fill[p.j as usize] += 1;
-        }
+        self.index_pairs(bodies.len());
         // The level-1 criterion counts from here: positions kept, rotations from zero (the
         // pairs' level-2 references follow, still rounded down).
         self.anchors.clear();
         self.anchors.extend(bodies.iter().map(|b| b.pos));
         for p in &mut self.pairs {
             let (ti, tj) = (bodies[p.i as usize].turned, bodies[p.j as usize].turned);
+            let (ti, tj) = (Real::from(ti), Real::from(tj));
             p.turned0 = [
                 f32_below(Real::from(p.turned0[0]) - ti),
                 f32_below(Real::from(p.turned0[1]) - tj),
@@ -1191,8 +1225,7 @@ impl ContactTable {
                 }
             });
         self.attach(old);
-        self.incidence_start.clear();
-        self.incidence.clear();
+        self.clear_incidence();
     }
 
     /// Replaces the table by restored active sub-contacts `(i, j, candidate, point, state)`.
@@ -1200,6 +1233,7 @@ impl ContactTable {
         &mut self,
         mut records: Vec<(u32, u32, Candidate, Vector, ContactState)>,
         bodies: &[BodyState],
+        kinds: &[BodyKind],
         ledger: &EnergyLedger,
         class_law: &[Option<u16>],
     ) {
@@ -1214,7 +1248,10 @@ impl ContactTable {
                 ranges.last_mut().expect("one per pair").end = k + 1;
                 continue;
             }
-            let (a, b) = (&bodies[r.0 as usize], &bodies[r.1 as usize]);
+            let (a, b) = (
+                &kinds[bodies[r.0 as usize].kind as usize],
+                &kinds[bodies[r.1 as usize].kind as usize],
+            );
             let class = ledger.class(a.material, b.material);
             if let Some(law) = class_law[class] {
                 let mut pair = Pair::new(r.0, r.1, class as u16, law, a.support || b.support);
@@ -1246,8 +1283,48 @@ impl ContactTable {
                 block
             })
             .collect();
-        self.incidence_start.clear();
-        self.incidence.clear();
+        self.clear_incidence();
+    }
+
+    /// Indexes the pairs by body, for the deterministic reduction of forces onto bodies (the
+    /// buffers reused when large enough).
+    fn index_pairs(&mut self, bodies: usize) {
+        let pairs = &self.pairs;
+        let (own, start) = (&mut self.pair_start, &mut self.j_start);
+        own.clear();
+        own.resize(bodies + 1, 0);
+        start.clear();
+        start.resize(bodies + 1, 0);
+        for p in pairs {
+            own[p.i as usize + 1] += 1;
+            start[p.j as usize + 1] += 1;
+        }
+        for b in 0..bodies {
+            own[b + 1] += own[b];
+            start[b + 1] += start[b];
+        }
+        if self.j_pairs.capacity() < pairs.len() {
+            self.j_pairs = Vec::new(); // freed before the larger one is taken, not after
+        }
+        self.j_pairs.clear();
+        self.j_pairs.resize(pairs.len(), 0);
+        // `start[j]` serves as the fill cursor of body `j`, then is shifted back.
+        for (k, p) in pairs.iter().enumerate() {
+            let at = &mut start[p.j as usize];
+            self.j_pairs[*at as usize] = k as u32;
+            *at += 1;
+        }
+        for b in (1..=bodies).rev() {
+            start[b] = start[b - 1];
+        }
+        start[0] = 0;
+    }
+
+    /// Forgets the index of the pairs by body (the pairs changed; the next rebuild redoes it).
+    fn clear_incidence(&mut self) {
+        self.pair_start.clear();
+        self.j_start.clear();
+        self.j_pairs.clear();
     }
 
     /// Marks every pair's candidates for refresh (after a checkpoint, so that a restarted run
@@ -1269,8 +1346,9 @@ impl ContactTable {
         }
         m[4] = bytes(&self.blocks)
             + bytes(&self.anchors)
-            + bytes(&self.incidence_start)
-            + bytes(&self.incidence)
+            + bytes(&self.pair_start)
+            + bytes(&self.j_start)
+            + bytes(&self.j_pairs)
             + bytes(&self.chunk_energy);
         m
     }
@@ -1387,8 +1465,10 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
     // 2^-23 of the norm covers the offset's error.
     (bi.pos - bj.pos - rel0).norm()
         + rel0.norm() * Real::from(f32::EPSILON)
-        + (bi.turned - Real::from(pair.turned0[0])) * ctx.shapes[bi.shape as usize].core_radius
-        + (bj.turned - Real::from(pair.turned0[1])) * ctx.shapes[bj.shape as usize].core_radius
+        + (Real::from(bi.turned) - Real::from(pair.turned0[0]))
+            * ctx.shapes[bi.shape as usize].core_radius
+        + (Real::from(bj.turned) - Real::from(pair.turned0[1]))
+            * ctx.shapes[bj.shape as usize].core_radius
 }
 
 /// Lists the pair's candidates anew.
@@ -1414,7 +1494,7 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
     (scratch.entries).extend(scratch.listed.iter().map(|l| Entry::new(l, step)));
     block.set_cands(pair, &scratch.entries);
     pair.rel0 = (bi.pos - bj.pos).map(|x| x as f32).into();
-    pair.turned0 = [f32_below(bi.turned), f32_below(bj.turned)];
+    pair.turned0 = [bi.turned, bj.turned];
     pair.stale = false;
     scratch.refreshes += 1;
 }
@@ -1462,15 +1542,18 @@ fn find_pairs(
     bodies: &mut [BodyState],
     feats: &Features,
     shapes: &[ShapeEntry],
+    kinds: &[BodyKind],
     class_law: &[Option<u16>],
     ledger: &EnergyLedger,
     margin: Real,
 ) -> Keys {
     let reach = |b: &BodyState| shapes[b.shape as usize].reach();
     let free: Vec<u32> = (0..bodies.len() as u32)
-        .filter(|&b| !bodies[b as usize].support)
+        .filter(|&b| !kinds[bodies[b as usize].kind as usize].support)
         .collect();
-    let supports: Vec<usize> = (0..bodies.len()).filter(|&b| bodies[b].support).collect();
+    let supports: Vec<usize> = (0..bodies.len())
+        .filter(|&b| kinds[bodies[b].kind as usize].support)
+        .collect();
     let max_reach = (free.iter())
         .map(|&b| reach(&bodies[b as usize]))
         .fold(0.0, Real::max);
@@ -1491,7 +1574,8 @@ fn find_pairs(
     // Only pairs of material classes that have a law.
     let make = |i: usize, j: usize| -> Option<(u32, u32)> {
         let (a, b) = (i.min(j), i.max(j));
-        class_law[ledger.class(bodies[a].material, bodies[b].material)]?;
+        let material = |b: usize| kinds[bodies[b].kind as usize].material;
+        class_law[ledger.class(material(a), material(b))]?;
         Some((a as u32, b as u32))
     };
     // The pairs of free body `i`, appended to `out` (those whose first body is a support of
@@ -1568,7 +1652,7 @@ fn find_pairs(
         keys.tasks.push(out);
         keys.below.extend(below);
         for (&i, slack) in task.iter().zip(slacks) {
-            bodies[i as usize].support_slack = slack;
+            bodies[i as usize].support_slack = f32_below(slack);
         }
     }
     keys.below.sort_unstable();
@@ -1638,10 +1722,11 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     } else {
         1.0
     };
-    let effective_mass = match (bi.support, bj.support) {
-        (true, _) => bj.mass,
-        (_, true) => bi.mass,
-        _ => bi.mass * bj.mass / (bi.mass + bj.mass),
+    let (ki, kj) = (&ctx.kinds[bi.kind as usize], &ctx.kinds[bj.kind as usize]);
+    let effective_mass = match (ki.support, kj.support) {
+        (true, _) => kj.mass,
+        (_, true) => ki.mass,
+        _ => ki.mass * kj.mass / (ki.mass + kj.mass),
     };
     let radii = [shi.radius(), shj.radius()];
     let rel_vel = |p: &Vector| {
