@@ -614,13 +614,23 @@ impl Span {
     }
 }
 
-/// What a pair with candidates or histories holds beyond its identity.
+/// Force on `i` (N) and torques on `i` and `j` (N m) of a pair's last evaluation.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Near {
-    /// Force on `i` (N) and torques on `i` and `j` (N m) of the last evaluation.
+pub(crate) struct Wrench {
     pub force: Vector,
     pub torque_i: Vector,
     pub torque_j: Vector,
+}
+
+/// Marks a near pair without [`Wrench`] (no active sub-contact: no force) in [`Near::wrench`].
+const NO_WRENCH: u32 = u32::MAX;
+
+/// What a pair with candidates or histories holds beyond its identity: 20 bytes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Near {
+    /// Index of the pair's force in the block's `wrenches`, or [`NO_WRENCH`]: only pairs with
+    /// an active sub-contact have one (half of the near pairs of a flow have none).
+    wrench: u32,
     /// The level-2 list in the block's `cands`: feature pairs within the margin at the last
     /// refresh, sorted, each with its gap then (no history, so that the many candidates that
     /// never touch cost 8 bytes).
@@ -630,19 +640,23 @@ pub(crate) struct Near {
     slots: Span,
 }
 
+const _: () = assert!(std::mem::size_of::<Near>() == 20);
+
 /// The near records, candidates and histories of the pairs of one chunk of [`PAIR_CHUNK`]
 /// pairs, each kind in one buffer, laid out in pair order at every level-1 rebuild: the
 /// evaluation walks them forward (no pointer chasing), and a chunk's evaluation owns its block.
 /// A list that outgrows its room moves to the end of its buffer; the block is compacted, in
-/// place, when more than an eighth of a buffer is unused (left behind, or spare room).
+/// place, when more than a 32nd of a buffer is unused (left behind, or spare room).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Block {
     near: Vec<Near>,
     cands: Vec<Entry>,
     slots: Vec<Slot>,
-    /// Entries of `near`, `cands` and `slots` that hold no live record: left behind by a list
-    /// that moved, or spare room in a list that shrank.
-    dead: [usize; 3],
+    wrenches: Vec<Wrench>,
+    /// Entries of `near`, `cands`, `slots` and `wrenches` that hold no live record: left
+    /// behind by a list that moved, spare room in a list that shrank, a pair's force once it
+    /// has no active sub-contact.
+    dead: [usize; 4],
     /// Mirror entities of sub-contacts whose history is gone, to despawn at the next
     /// synchronisation.
     orphans: Vec<hecs::Entity>,
@@ -687,12 +701,37 @@ impl Block {
         }
     }
 
-    /// Appends a near record for `p` holding `cands` and `slots`, each with no spare room.
-    fn push(&mut self, p: &mut Pair, force: [Vector; 3], cands: &[Entry], slots: &[Slot]) {
+    /// The pair's force of the last evaluation (`None`: no force).
+    #[inline]
+    pub fn wrench(&self, p: &Pair) -> Option<&Wrench> {
+        self.near(p)
+            .and_then(|n| self.wrenches.get(n.wrench as usize))
+    }
+
+    /// Sets the force of the pair with record `n`: kept if it has an active sub-contact,
+    /// released otherwise.
+    fn set_wrench(&mut self, n: usize, w: Option<Wrench>) {
+        let at = self.near[n].wrench;
+        match (w, at == NO_WRENCH) {
+            (Some(w), true) => {
+                grow(&mut self.wrenches, 1);
+                self.near[n].wrench = self.wrenches.len() as u32;
+                self.wrenches.push(w);
+            }
+            (Some(w), false) => self.wrenches[at as usize] = w,
+            (None, false) => {
+                self.dead[3] += 1;
+                self.near[n].wrench = NO_WRENCH;
+            }
+            (None, true) => {}
+        }
+    }
+
+    /// Appends a near record for `p` holding `cands` and `slots`, each with no spare room, and
+    /// its force if any.
+    fn push(&mut self, p: &mut Pair, force: Option<Wrench>, cands: &[Entry], slots: &[Slot]) {
         let near = Near {
-            force: force[0],
-            torque_i: force[1],
-            torque_j: force[2],
+            wrench: NO_WRENCH,
             cands: Span {
                 start: self.cands.len() as u32,
                 len: span_len(cands.len()),
@@ -711,19 +750,21 @@ impl Block {
         grow(&mut self.near, 1);
         p.near = self.near.len() as u32;
         self.near.push(near);
+        self.set_wrench(p.near as usize, force);
     }
 
-    /// Appends a copy of record `n` of block `from` (its lists included) for `p`.
+    /// Appends a copy of record `n` of block `from` (its lists and force included) for `p`.
     fn push_from(&mut self, p: &mut Pair, from: &Block, n: &Near) {
         let (c, s) = (&from.cands[n.cands.range()], &from.slots[n.slots.range()]);
-        self.push(p, [n.force, n.torque_i, n.torque_j], c, s);
+        let w = from.wrenches.get(n.wrench as usize).copied();
+        self.push(p, w, c, s);
     }
 
     /// Replaces the pair's candidates by `new` (in place if they fit).
     fn set_cands(&mut self, p: &mut Pair, new: &[Entry]) {
         let Some(n) = self.near.get_mut(p.near as usize) else {
             if !new.is_empty() {
-                self.push(p, [Vector::zeros(); 3], new, &[]);
+                self.push(p, None, new, &[]);
             }
             return;
         };
@@ -747,18 +788,24 @@ impl Block {
     fn release_if_empty(&mut self, p: &mut Pair) {
         if let Some(n) = self.near.get(p.near as usize) {
             if n.cands.len == 0 && n.slots.len == 0 {
+                self.set_wrench(p.near as usize, None);
                 self.dead[0] += 1; // the lists' room is already counted
                 p.near = FAR;
             }
         }
     }
 
-    /// Whether more than an eighth of some buffer is unused.
+    /// Whether more than a 32nd of some buffer is unused. Compacting costs a copy of the block;
+    /// waiting costs memory: the buffers keep the room of the longest they have been, and a
+    /// pair's histories move to the end of theirs at each birth in a full list (at an eighth,
+    /// the histories' buffers grew by a fifth between two level-1 rebuilds, 1.3 MB at 25000
+    /// bricks).
     fn wants_compaction(&self) -> bool {
-        let worth = |dead: usize, len: usize| dead >= 16 && 8 * dead > len;
+        let worth = |dead: usize, len: usize| dead >= 2 && 32 * dead > len;
         worth(self.dead[0], self.near.len())
             || worth(self.dead[1], self.cands.len())
             || worth(self.dead[2], self.slots.len())
+            || worth(self.dead[3], self.wrenches.len())
     }
 
     /// The block laid out anew in the order of `pairs` (its own pairs, whose indices are
@@ -780,18 +827,21 @@ impl Block {
         refill(&mut self.near, &fresh.near);
         refill(&mut self.cands, &fresh.cands);
         refill(&mut self.slots, &fresh.slots);
-        self.dead = [0; 3];
+        refill(&mut self.wrenches, &fresh.wrenches);
+        self.dead = [0; 4];
     }
 
     /// Reserves exactly the room of the given near records.
     fn reserve_for<'a>(&mut self, records: impl Iterator<Item = &'a Near>) {
-        let (mut n, mut c, mut s) = (0, 0, 0);
+        let (mut n, mut c, mut s, mut w) = (0, 0, 0, 0);
         for r in records {
             (n, c, s) = (n + 1, c + r.cands.len as usize, s + r.slots.len as usize);
+            w += usize::from(r.wrench != NO_WRENCH);
         }
         self.near.reserve_exact(n);
         self.cands.reserve_exact(c);
         self.slots.reserve_exact(s);
+        self.wrenches.reserve_exact(w);
     }
 }
 
@@ -989,7 +1039,7 @@ impl ContactTable {
     pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
         let (pairs, blocks) = (&self.pairs, &self.blocks);
         let (own, j_start, j_pairs) = (&self.pair_start, &self.j_start, &self.j_pairs);
-        let near = |k: usize| blocks[k / PAIR_CHUNK].near(&pairs[k]); // None: far, no force
+        let near = |k: usize| blocks[k / PAIR_CHUNK].wrench(&pairs[k]); // None: no force
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
             for &k in &j_pairs[j_start[b] as usize..j_start[b + 1] as usize] {
@@ -1278,7 +1328,7 @@ impl ContactTable {
                             slot
                         },
                     ));
-                    block.push(p, [Vector::zeros(); 3], &[], &slots);
+                    block.push(p, None, &[], &slots);
                 }
                 block
             })
@@ -1340,7 +1390,7 @@ impl ContactTable {
     pub fn memory(&self) -> [usize; 5] {
         let mut m = [bytes(&self.pairs), 0, 0, 0, 0];
         for b in &self.blocks {
-            m[1] += bytes(&b.near);
+            m[1] += bytes(&b.near) + bytes(&b.wrenches);
             m[2] += bytes(&b.cands);
             m[3] += bytes(&b.slots);
         }
@@ -1743,13 +1793,12 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         slots,
         dead,
         orphans,
+        ..
     } = block;
     let Near {
-        force: force_out,
-        torque_i,
-        torque_j,
         cands: cand_span,
         slots: slot_span,
+        ..
     } = &mut near[pair.near as usize];
     let cands = &cands[cand_span.range()];
     let step = gap_step(ctx.margin);
@@ -1839,7 +1888,12 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     if spent {
         slots.retain(|s| s.active() || s.ended());
     }
-    (*force_out, *torque_i, *torque_j) = (force, ti, tj);
+    let wrench = Wrench {
+        force,
+        torque_i: ti,
+        torque_j: tj,
+    };
+    block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
     dissipated
@@ -1939,12 +1993,25 @@ mod tests {
     }
 
     /// The entries of each buffer that no live list entry occupies.
-    fn unused(b: &Block, pairs: &[Pair]) -> [usize; 3] {
+    fn unused(b: &Block, pairs: &[Pair]) -> [usize; 4] {
         let live = pairs.iter().filter_map(|p| b.near(p));
         let (n, c, s) = live.fold((0, 0, 0), |(n, c, s), r| {
             (n + 1, c + r.cands.len as usize, s + r.slots.len as usize)
         });
-        [b.near.len() - n, b.cands.len() - c, b.slots.len() - s]
+        let w = pairs.iter().filter(|p| b.wrench(p).is_some()).count();
+        [
+            b.near.len() - n,
+            b.cands.len() - c,
+            b.slots.len() - s,
+            b.wrenches.len() - w,
+        ]
+    }
+
+    fn wrench(x: Real) -> Wrench {
+        Wrench {
+            force: Vector::repeat(x),
+            ..Wrench::default()
+        }
     }
 
     #[test]
@@ -1972,6 +2039,13 @@ mod tests {
         // Pair 0's lists of room 1 and 2 were left behind.
         assert_eq!(b.dead[2], 1 + 2);
         assert_eq!(b.dead, unused(&b, &pairs));
+        // Forces only for pairs with an active sub-contact: pair 1's goes when it has none.
+        b.set_wrench(pairs[0].near as usize, Some(wrench(1.0)));
+        b.set_wrench(pairs[1].near as usize, Some(wrench(2.0)));
+        b.set_wrench(pairs[0].near as usize, Some(wrench(3.0)));
+        b.set_wrench(pairs[1].near as usize, None);
+        assert_eq!((b.wrenches.len(), b.dead[3]), (2, 1));
+        assert_eq!(b.dead, unused(&b, &pairs));
         // Pair 1 has no candidate and, once its history goes, nothing: a far pair again.
         let Block {
             near, slots, dead, ..
@@ -1991,7 +2065,9 @@ mod tests {
         let after: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
         assert_eq!(before, after);
         assert_eq!((b.near.len(), b.cands.len(), b.slots.len()), (1, 3, 3));
-        assert_eq!(b.dead, [0; 3]);
+        assert_eq!(b.wrench(&pairs[0]).map(|w| w.force.x), Some(3.0));
+        assert_eq!(b.wrenches.len(), 1);
+        assert_eq!(b.dead, [0; 4]);
     }
 
     #[test]
