@@ -738,15 +738,21 @@ impl Simulation {
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
-        // Room for the new mirrors at once, and as many again for those to come: spawned one at
-        // a time, the storage grows by doubling, and each doubling holds the old copy and the
-        // new one at once (after a restore, the process's peak). Room not yet written takes no
-        // memory.
-        let new = (s.table.pairs_slots())
-            .flat_map(|(_, slots)| slots)
-            .filter(|slot| slot.active() && slot.entity.is_none())
-            .count() as u32;
-        self.world.reserve::<(SubContact,)>(new.saturating_mul(2));
+        // Room for the new mirrors at once. Spawned one at a time into empty storage, they
+        // would grow it by doubling, each doubling holding the old copy and the new one (the
+        // peak of a restore): the first time, room for as many again is taken (room not yet
+        // written takes no memory); later, the rows that despawned mirrors left are reused.
+        let (mut new, mut mirrored) = (0u32, 0u32);
+        for slot in s.table.pairs_slots().flat_map(|(_, slots)| slots) {
+            mirrored += u32::from(slot.entity.is_some());
+            new += u32::from(slot.active() && slot.entity.is_none());
+        }
+        let room = if mirrored == 0 {
+            new.saturating_mul(2)
+        } else {
+            new
+        };
+        self.world.reserve::<(SubContact,)>(room);
         let (order, world) = (&s.order, &mut self.world);
         s.table.for_each_slot_mut(|p, slot| {
             if slot.active() {
