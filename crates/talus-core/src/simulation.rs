@@ -734,10 +734,13 @@ impl Simulation {
                 }
             }
         }
-        s.table.drain_orphans(&mut s.despawn);
         for e in s.despawn.drain(..) {
             let _ = self.world.despawn(e);
         }
+        let world = &mut self.world;
+        s.table.despawn_orphans(|e| {
+            let _ = world.despawn(e);
+        });
         // Room for the new mirrors at once. Spawned one at a time into empty storage, they
         // would grow it by doubling, each doubling holding the old copy and the new one (the
         // peak of a restore): the first time, room for as many again is taken (room not yet

@@ -1410,6 +1410,14 @@ impl ContactTable {
         }
     }
 
+    /// Hands every orphaned mirror entity to `despawn`, one at a time (no list of them all),
+    /// and frees the blocks' lists of orphans.
+    pub fn despawn_orphans(&mut self, mut despawn: impl FnMut(hecs::Entity)) {
+        for b in &mut self.blocks {
+            std::mem::take(&mut b.orphans).into_iter().for_each(&mut despawn);
+        }
+    }
+
     /// Number of candidate and of active sub-contacts.
     pub fn counts(&self) -> (usize, usize) {
         let c = (self.pairs.chunks(PAIR_CHUNK).zip(&self.blocks))
