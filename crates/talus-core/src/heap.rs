@@ -3,10 +3,6 @@
 //! glibc's allocator keeps the pages of freed blocks resident: after a level-1 rebuild, which
 //! lays the contact lists out anew and frees the old layout, or after loading a state, they
 //! would count in the process's memory until reused. Elsewhere this does nothing.
-//!
-//! It also gives each thread that allocates its own heap (an arena): the blocks of the contact
-//! lists, grown by the solver's worker threads and freed by others, then leave holes in two
-//! heaps instead of one. [`single_heap`] keeps one.
 
 /// Returns the whole free pages of the heap to the system (Linux with glibc; nothing elsewhere).
 /// Costs a walk over the allocator's free lists, a fraction of a millisecond for the 25000-brick
@@ -22,25 +18,6 @@ pub fn release_free_heap() {
         // SAFETY: malloc_trim only hands free pages back; it has no precondition.
         unsafe {
             malloc_trim(0);
-        }
-    }
-}
-
-/// Makes every thread allocate from one heap (Linux with glibc; nothing elsewhere): with an
-/// arena per thread, the contact lists grown by the solver's workers and freed by other threads
-/// left holes in each (+1.3 MB at 25000 bricks on two threads). The solver allocates little
-/// while it steps, so the shared heap's lock costs nothing measurable. To be called by a
-/// program before it starts threads.
-pub fn single_heap() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        extern "C" {
-            fn mallopt(param: i32, value: i32) -> i32;
-        }
-        const M_ARENA_MAX: i32 = -8;
-        // SAFETY: mallopt only changes the allocator's settings; it has no precondition.
-        unsafe {
-            mallopt(M_ARENA_MAX, 1);
         }
     }
 }
