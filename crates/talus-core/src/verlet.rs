@@ -1414,7 +1414,9 @@ impl ContactTable {
     /// and frees the blocks' lists of orphans.
     pub fn despawn_orphans(&mut self, mut despawn: impl FnMut(hecs::Entity)) {
         for b in &mut self.blocks {
-            std::mem::take(&mut b.orphans).into_iter().for_each(&mut despawn);
+            std::mem::take(&mut b.orphans)
+                .into_iter()
+                .for_each(&mut despawn);
         }
     }
 
