@@ -446,7 +446,7 @@ impl Simulation {
         for i in 0..s.bodies.len() {
             for j in i + 1..s.bodies.len() {
                 let (bi, bj) = (&s.bodies[i], &s.bodies[j]);
-                let (ki, kj) = (&s.kinds[bi.kind as usize], &s.kinds[bj.kind as usize]);
+                let (ki, kj) = (bi.kind_in(&s.kinds), bj.kind_in(&s.kinds));
                 if ki.support && kj.support
                     || s.class_law[s.ledger.class(ki.material, kj.material)].is_none()
                 {
@@ -801,8 +801,7 @@ impl Simulation {
             &s.shapes,
             kinds,
             s.motion_centre,
-            |b| {
-                let k = &kinds[b.kind as usize];
+            |b, k| {
                 if k.support {
                     b.pos += b.vel * dt;
                     b.rot = Rotation::from_scaled_axis(b.angvel * dt) * b.rot;
@@ -864,7 +863,7 @@ impl Simulation {
         // Forces onto bodies and the second half-kick: one pass.
         let kinds = &s.kinds;
         s.table.reduce_onto(&mut s.bodies, |b| {
-            let k = &kinds[b.kind as usize];
+            let k = b.kind_in(kinds);
             if !k.support {
                 b.vel += (b.force * k.inv_mass + g) * (0.5 * dt);
                 b.angmom += b.torque * (0.5 * dt);

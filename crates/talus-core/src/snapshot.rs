@@ -163,7 +163,7 @@ impl Simulation {
             .iter()
             .zip(&s.bodies)
             .map(|(&e, b)| {
-                let kind = &s.kinds[b.kind as usize];
+                let kind = b.kind_in(&s.kinds);
                 let support = world.get::<&Support>(e).ok().map(|sp| sp.removed_at);
                 let name = world.get::<&Name>(e).ok().map(|n| n.0.clone());
                 let q = b.rot.quaternion();

@@ -156,6 +156,12 @@ impl BodyKind {
 }
 
 impl BodyState {
+    /// The body's kind in the kind table.
+    #[inline]
+    pub fn kind_in<'a>(&self, kinds: &'a [BodyKind]) -> &'a BodyKind {
+        &kinds[self.kind as usize]
+    }
+
     /// `I_world^-1 v` for the principal inverse inertia `inv_inertia` and rotation matrix `r`.
     #[inline]
     pub fn apply_inv_inertia(r: &Matrix3, inv_inertia: &Vector, v: &Vector) -> Vector {
@@ -229,7 +235,7 @@ impl Features {
         shapes: &[ShapeEntry],
         kinds: &[BodyKind],
         centre: Vector,
-        drift: impl Fn(&mut BodyState) -> Matrix3 + Sync,
+        drift: impl Fn(&mut BodyState, &BodyKind) -> Matrix3 + Sync,
     ) -> MotionBounds {
         let bounds: Vec<usize> = (0..bodies.len())
             .step_by(BODY_CHUNK)
@@ -246,13 +252,13 @@ impl Features {
                 let base = offsets[c * BODY_CHUNK] as usize;
                 let mut motion = MotionBounds::new(centre);
                 for (k, b) in chunk.iter_mut().enumerate() {
-                    let r = drift(b);
+                    let kind = b.kind_in(kinds);
+                    let r = drift(b, kind);
                     let at = c * BODY_CHUNK + k;
                     let shape = &shapes[b.shape as usize];
                     let (o, end) = (offsets[at] as usize, offsets[at + 1] as usize);
                     pose_into(&shape.shape, &b.pos, &r, &mut v[o - base..end - base]);
-                    let support = kinds[b.kind as usize].support;
-                    motion.add(b, support, &anchors[at], shape.core_radius);
+                    motion.add(b, kind.support, &anchors[at], shape.core_radius);
                 }
                 motion
             })
@@ -300,7 +306,9 @@ impl MotionBounds {
             self.lo = self.lo.inf(&d);
             self.hi = self.hi.sup(&d);
             self.reach_most = self.reach_most.max((d - self.centre).norm() + turned);
-            self.slack_excess = (self.slack_excess).max(d.norm() - Real::from(b.support_slack));
+            self.slack_excess = self
+                .slack_excess
+                .max(d.norm() - Real::from(b.support_slack));
         }
     }
 
@@ -1039,17 +1047,17 @@ impl ContactTable {
     pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
         let (pairs, blocks) = (&self.pairs, &self.blocks);
         let (own, j_start, j_pairs) = (&self.pair_start, &self.j_start, &self.j_pairs);
-        let near = |k: usize| blocks[k / PAIR_CHUNK].wrench(&pairs[k]); // None: no force
+        let force_of = |k: usize| blocks[k / PAIR_CHUNK].wrench(&pairs[k]); // None: no force
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
             for &k in &j_pairs[j_start[b] as usize..j_start[b + 1] as usize] {
-                if let Some(n) = near(k as usize) {
+                if let Some(n) = force_of(k as usize) {
                     f -= n.force;
                     t += n.torque_j;
                 }
             }
             for k in own[b] as usize..own[b + 1] as usize {
-                if let Some(n) = near(k) {
+                if let Some(n) = force_of(k) {
                     f += n.force;
                     t += n.torque_i;
                 }
@@ -1218,8 +1226,8 @@ impl ContactTable {
             } else {
                 let (i, j) = born[q - 1];
                 let (a, b) = (
-                    &kinds[bodies[i as usize].kind as usize],
-                    &kinds[bodies[j as usize].kind as usize],
+                    bodies[i as usize].kind_in(kinds),
+                    bodies[j as usize].kind_in(kinds),
                 );
                 let class = ledger.class(a.material, b.material);
                 let law = class_law[class].expect("find_pairs keeps pairs with a law");
@@ -1275,7 +1283,7 @@ impl ContactTable {
                 }
             });
         self.attach(old);
-        self.clear_incidence();
+        self.clear_pair_index();
     }
 
     /// Replaces the table by restored active sub-contacts `(i, j, candidate, point, state)`.
@@ -1299,8 +1307,8 @@ impl ContactTable {
                 continue;
             }
             let (a, b) = (
-                &kinds[bodies[r.0 as usize].kind as usize],
-                &kinds[bodies[r.1 as usize].kind as usize],
+                bodies[r.0 as usize].kind_in(kinds),
+                bodies[r.1 as usize].kind_in(kinds),
             );
             let class = ledger.class(a.material, b.material);
             if let Some(law) = class_law[class] {
@@ -1333,7 +1341,7 @@ impl ContactTable {
                 block
             })
             .collect();
-        self.clear_incidence();
+        self.clear_pair_index();
     }
 
     /// Indexes the pairs by body, for the deterministic reduction of forces onto bodies (the
@@ -1371,7 +1379,7 @@ impl ContactTable {
     }
 
     /// Forgets the index of the pairs by body (the pairs changed; the next rebuild redoes it).
-    fn clear_incidence(&mut self) {
+    fn clear_pair_index(&mut self) {
         self.pair_start.clear();
         self.j_start.clear();
         self.j_pairs.clear();
@@ -1609,10 +1617,10 @@ fn find_pairs(
 ) -> Keys {
     let reach = |b: &BodyState| shapes[b.shape as usize].reach();
     let free: Vec<u32> = (0..bodies.len() as u32)
-        .filter(|&b| !kinds[bodies[b as usize].kind as usize].support)
+        .filter(|&b| !bodies[b as usize].kind_in(kinds).support)
         .collect();
     let supports: Vec<usize> = (0..bodies.len())
-        .filter(|&b| kinds[bodies[b].kind as usize].support)
+        .filter(|&b| bodies[b].kind_in(kinds).support)
         .collect();
     let max_reach = (free.iter())
         .map(|&b| reach(&bodies[b as usize]))
@@ -1634,7 +1642,7 @@ fn find_pairs(
     // Only pairs of material classes that have a law.
     let make = |i: usize, j: usize| -> Option<(u32, u32)> {
         let (a, b) = (i.min(j), i.max(j));
-        let material = |b: usize| kinds[bodies[b].kind as usize].material;
+        let material = |b: usize| bodies[b].kind_in(kinds).material;
         class_law[ledger.class(material(a), material(b))]?;
         Some((a as u32, b as u32))
     };
@@ -1782,7 +1790,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     } else {
         1.0
     };
-    let (ki, kj) = (&ctx.kinds[bi.kind as usize], &ctx.kinds[bj.kind as usize]);
+    let (ki, kj) = (bi.kind_in(ctx.kinds), bj.kind_in(ctx.kinds));
     let effective_mass = match (ki.support, kj.support) {
         (true, _) => kj.mass,
         (_, true) => ki.mass,
