@@ -103,6 +103,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    talus_core::heap::single_heap();
     talus_plugins::link();
     let cli = Cli::parse();
     match cli.command {

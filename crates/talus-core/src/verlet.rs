@@ -534,7 +534,7 @@ pub(crate) fn bytes<T>(v: &Vec<T>) -> usize {
 /// Marks a far pair in [`Pair::near`].
 pub(crate) const FAR: u32 = u32::MAX;
 
-/// One body pair of the level-1 list: 40 bytes. Half the pairs of a dense packing are far pairs
+/// One body pair of the level-1 list: 36 bytes. Half the pairs of a dense packing are far pairs
 /// (no candidate within the level-2 margin, no history): for them this is all there is; the
 /// others have a [`Near`] record in their [`Block`].
 #[derive(Clone, Debug)]
@@ -554,12 +554,12 @@ pub(crate) struct Pair {
     /// `x_i - x_j` (m) at the last refresh, to single precision: [`relative_motion`] adds the
     /// rounding error to its bound.
     pub rel0: [f32; 3],
-    /// The bodies' accumulated rotations (rad) at the last refresh, rounded down: the rotation
-    /// since is never underestimated.
-    pub turned0: [f32; 2],
+    /// [`turn_reach`] (m) at the last refresh, rounded down: the travel by rotation since is
+    /// never underestimated.
+    pub turn0: f32,
 }
 
-const _: () = assert!(std::mem::size_of::<Pair>() == 40);
+const _: () = assert!(std::mem::size_of::<Pair>() == 36);
 
 /// The largest `f32` not above `x`.
 #[inline]
@@ -594,7 +594,7 @@ impl Pair {
             with_support,
             stale: true,
             rel0: [0.0; 3],
-            turned0: [0.0; 2],
+            turn0: 0.0,
             near: FAR,
         }
     }
@@ -820,8 +820,8 @@ impl Block {
     /// rewritten), without dead entries or spare room in the lists. The buffers keep their
     /// capacity: the lists grow into it again without reallocating, and the heap is not left
     /// with holes of the size of a block.
-    fn compact(&mut self, pairs: &mut [Pair]) {
-        let mut fresh = Block::default();
+    fn compact(&mut self, pairs: &mut [Pair], fresh: &mut Block) {
+        fresh.clear_lists();
         fresh.reserve_for(pairs.iter().filter_map(|p| self.near(p)));
         for p in pairs.iter_mut() {
             if let Some(&n) = self.near(p) {
@@ -836,6 +836,15 @@ impl Block {
         refill(&mut self.cands, &fresh.cands);
         refill(&mut self.slots, &fresh.slots);
         refill(&mut self.wrenches, &fresh.wrenches);
+        self.dead = [0; 4];
+    }
+
+    /// Empties the block's lists, keeping their room (its orphans are left as they are).
+    fn clear_lists(&mut self) {
+        self.near.clear();
+        self.cands.clear();
+        self.slots.clear();
+        self.wrenches.clear();
         self.dead = [0; 4];
     }
 
@@ -982,14 +991,22 @@ pub(crate) struct EvalContext<'a> {
     pub margin: Real,
 }
 
-/// Per-thread buffers of the evaluation.
+/// Per-thread buffers of the evaluation, kept from step to step by each worker thread: after
+/// the first steps the evaluation allocates only when a block's lists outgrow their room, and
+/// the threads do not contend for the allocator.
 #[derive(Default)]
 struct Scratch {
     geometry: CandidateScratch,
     /// A refresh's new candidates, before they are stored, and packed.
     listed: Vec<Listed>,
     entries: Vec<Entry>,
+    /// A block being compacted, laid out anew before it is copied back.
+    fresh: Block,
     refreshes: u64,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
 }
 
 impl ContactTable {
@@ -1007,29 +1024,31 @@ impl ContactTable {
             .par_chunks_mut(PAIR_CHUNK)
             .zip(self.blocks.par_iter_mut())
             .zip(self.chunk_energy.par_chunks_mut(classes))
-            .map_init(Scratch::default, |scratch, ((pairs, block), energy)| {
-                scratch.refreshes = 0;
-                for k in 0..pairs.len() {
-                    // The second bodies of the coming pairs are read out of order: ask for them
-                    // before they are needed (the pairs and their block are read in order).
-                    if let Some(p) = pairs.get(k + 8) {
-                        prefetch(&ctx.bodies[p.j as usize]);
+            .map(|((pairs, block), energy)| {
+                SCRATCH.with_borrow_mut(|scratch| {
+                    scratch.refreshes = 0;
+                    for k in 0..pairs.len() {
+                        // The second bodies of the coming pairs are read out of order: ask for them
+                        // before they are needed (the pairs and their block are read in order).
+                        if let Some(p) = pairs.get(k + 8) {
+                            prefetch(&ctx.bodies[p.j as usize]);
+                        }
+                        let pair = &mut pairs[k];
+                        let mut moved = relative_motion(pair, ctx);
+                        if moved >= ctx.margin {
+                            refresh(pair, block, ctx, scratch);
+                            moved = 0.0;
+                        }
+                        let d = eval_pair(pair, block, ctx, moved);
+                        let e = &mut energy[pair.class as usize];
+                        e[0] += d[0];
+                        e[1] += d[1];
                     }
-                    let pair = &mut pairs[k];
-                    let mut moved = relative_motion(pair, ctx);
-                    if moved >= ctx.margin {
-                        refresh(pair, block, ctx, scratch);
-                        moved = 0.0;
+                    if block.wants_compaction() {
+                        block.compact(pairs, &mut scratch.fresh);
                     }
-                    let d = eval_pair(pair, block, ctx, moved);
-                    let e = &mut energy[pair.class as usize];
-                    e[0] += d[0];
-                    e[1] += d[1];
-                }
-                if block.wants_compaction() {
-                    block.compact(pairs);
-                }
-                scratch.refreshes
+                    scratch.refreshes
+                })
             })
             .sum();
         self.refreshes += refreshes;
@@ -1246,12 +1265,8 @@ impl ContactTable {
         self.anchors.clear();
         self.anchors.extend(bodies.iter().map(|b| b.pos));
         for p in &mut self.pairs {
-            let (ti, tj) = (bodies[p.i as usize].turned, bodies[p.j as usize].turned);
-            let (ti, tj) = (Real::from(ti), Real::from(tj));
-            p.turned0 = [
-                f32_below(Real::from(p.turned0[0]) - ti),
-                f32_below(Real::from(p.turned0[1]) - tj),
-            ];
+            let reach = turn_reach(&bodies[p.i as usize], &bodies[p.j as usize], shapes);
+            p.turn0 = f32_below(Real::from(p.turn0) - reach);
         }
         for b in bodies.iter_mut() {
             b.turned = 0.0;
@@ -1533,10 +1548,15 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
     // 2^-23 of the norm covers the offset's error.
     (bi.pos - bj.pos - rel0).norm()
         + rel0.norm() * Real::from(f32::EPSILON)
-        + (Real::from(bi.turned) - Real::from(pair.turned0[0]))
-            * ctx.shapes[bi.shape as usize].core_radius
-        + (Real::from(bj.turned) - Real::from(pair.turned0[1]))
-            * ctx.shapes[bj.shape as usize].core_radius
+        + (turn_reach(bi, bj, ctx.shapes) - Real::from(pair.turn0))
+}
+
+/// How far (m) the core points of two bodies may have travelled by rotation since the last
+/// level-1 rebuild: each body's accumulated rotation times its core radius, summed.
+#[inline]
+fn turn_reach(bi: &BodyState, bj: &BodyState, shapes: &[ShapeEntry]) -> Real {
+    Real::from(bi.turned) * shapes[bi.shape as usize].core_radius
+        + Real::from(bj.turned) * shapes[bj.shape as usize].core_radius
 }
 
 /// Lists the pair's candidates anew.
@@ -1562,7 +1582,7 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
     (scratch.entries).extend(scratch.listed.iter().map(|l| Entry::new(l, step)));
     block.set_cands(pair, &scratch.entries);
     pair.rel0 = (bi.pos - bj.pos).map(|x| x as f32).into();
-    pair.turned0 = [bi.turned, bj.turned];
+    pair.turn0 = f32_below(turn_reach(bi, bj, ctx.shapes));
     pair.stale = false;
     scratch.refreshes += 1;
 }
@@ -2079,7 +2099,7 @@ mod tests {
         assert_eq!(b.dead, unused(&b, &pairs));
         // Compaction keeps every live entry, in pair order, with no spare room.
         let before: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
-        b.compact(&mut pairs);
+        b.compact(&mut pairs, &mut Block::default());
         let after: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
         assert_eq!(before, after);
         assert_eq!((b.near.len(), b.cands.len(), b.slots.len()), (1, 3, 3));
