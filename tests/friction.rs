@@ -108,3 +108,42 @@ fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
         v / v0
     );
 }
+
+/// Pair torques are summed as moments about the world's origin (`moment - x × force` per body):
+/// a kilometre away, the cancellation must cost no more than the positions' own resolution.
+#[test]
+fn sphere_rolls_the_same_a_kilometre_from_the_origin() {
+    let far = [
+        (
+            "position: (0.0, 0.0, 0.0)",
+            "position: (1000.0, 0.0, 1000.0)",
+        ),
+        (
+            "position: (-0.5, 0.011, 0.0)",
+            "position: (999.5, 0.011, 1000.0)",
+        ),
+    ];
+    let run = |edits: &[(&str, &str)]| {
+        let mut b = build("sphere-launch.ron", edits);
+        b.sim.advance(10_000, &mut []); // 0.1 s: rolling since 0.063 s
+        let (_, vel, _) = only_body(&b.sim);
+        vel
+    };
+    let (near, away) = (run(&[]), run(&far));
+    // Spin 71 rad/s. Rounding of positions near 1414 m (3e-13 m) against the static overlap of
+    // 0.7 um moves the forces by about 4e-7 of themselves; a torque summed about the wrong point
+    // would be 1e5 times the true one.
+    let spin = near.angular.z;
+    eprintln!(
+        "spin at the origin {spin:.9} rad/s, a kilometre away {:.9}",
+        away.angular.z
+    );
+    assert!(spin < -50.0, "the sphere rolls: spin {spin} rad/s");
+    assert!(
+        (away.angular - near.angular).norm() < 1e-5 * spin.abs(),
+        "spin {:?} a kilometre away, {:?} at the origin",
+        away.angular,
+        near.angular
+    );
+    assert!((away.linear - near.linear).norm() < 1e-5 * near.linear.norm());
+}

@@ -622,12 +622,14 @@ impl Span {
     }
 }
 
-/// Force on `i` (N) and torques on `i` and `j` (N m) of a pair's last evaluation.
+/// Force on `i` (N) of a pair's last evaluation and its moment (N m) about the world's origin:
+/// 48 bytes. The torque on a body about its centre `x` follows from the sums over its pairs as
+/// `moment - x × force`. That difference loses about `ε |x| |force|` to cancellation, the error
+/// the contact points already carry (they are computed from positions of magnitude `|x|`).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Wrench {
     pub force: Vector,
-    pub torque_i: Vector,
-    pub torque_j: Vector,
+    pub moment: Vector,
 }
 
 /// Marks a near pair without [`Wrench`] (no active sub-contact: no force) in [`Near::wrench`].
@@ -1068,21 +1070,21 @@ impl ContactTable {
         let (own, j_start, j_pairs) = (&self.pair_start, &self.j_start, &self.j_pairs);
         let force_of = |k: usize| blocks[k / PAIR_CHUNK].wrench(&pairs[k]); // None: no force
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
-            let (mut f, mut t) = (Vector::zeros(), Vector::zeros());
+            let (mut f, mut m) = (Vector::zeros(), Vector::zeros());
             for &k in &j_pairs[j_start[b] as usize..j_start[b + 1] as usize] {
-                if let Some(n) = force_of(k as usize) {
-                    f -= n.force;
-                    t += n.torque_j;
+                if let Some(w) = force_of(k as usize) {
+                    f -= w.force;
+                    m -= w.moment;
                 }
             }
             for k in own[b] as usize..own[b + 1] as usize {
-                if let Some(n) = force_of(k) {
-                    f += n.force;
-                    t += n.torque_i;
+                if let Some(w) = force_of(k) {
+                    f += w.force;
+                    m += w.moment;
                 }
             }
             body.force = f;
-            body.torque = t;
+            body.torque = m - body.pos.cross(&f);
             then(body);
         });
     }
@@ -1820,7 +1822,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     let rel_vel = |p: &Vector| {
         (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)))
     };
-    let (mut force, mut ti, mut tj) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
+    let (mut force, mut moment) = (Vector::zeros(), Vector::zeros());
     let mut active = 0u16;
     // Walk the candidates and the (sorted) histories together: `k` is the first history whose
     // candidate is not below the current one. An active history is always among the candidates
@@ -1893,8 +1895,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 slot.point = g.point;
                 slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
                 force += r.force;
-                ti += (g.point - bi.pos).cross(&r.force);
-                tj -= (g.point - bj.pos).cross(&r.force);
+                moment += g.point.cross(&r.force);
                 active += 1;
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
@@ -1926,11 +1927,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     if spent {
         slots.retain(|s| s.active() || s.ended());
     }
-    let wrench = Wrench {
-        force,
-        torque_i: ti,
-        torque_j: tj,
-    };
+    let wrench = Wrench { force, moment };
     block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
