@@ -1027,29 +1027,10 @@ impl ContactTable {
             .zip(self.blocks.par_iter_mut())
             .zip(self.chunk_energy.par_chunks_mut(classes))
             .map(|((pairs, block), energy)| {
-                SCRATCH.with_borrow_mut(|scratch| {
-                    scratch.refreshes = 0;
-                    for k in 0..pairs.len() {
-                        // The second bodies of the coming pairs are read out of order: ask for them
-                        // before they are needed (the pairs and their block are read in order).
-                        if let Some(p) = pairs.get(k + 8) {
-                            prefetch(&ctx.bodies[p.j as usize]);
-                        }
-                        let pair = &mut pairs[k];
-                        let mut moved = relative_motion(pair, ctx);
-                        if moved >= ctx.margin {
-                            refresh(pair, block, ctx, scratch);
-                            moved = 0.0;
-                        }
-                        let d = eval_pair(pair, block, ctx, moved);
-                        let e = &mut energy[pair.class as usize];
-                        e[0] += d[0];
-                        e[1] += d[1];
-                    }
-                    if block.wants_compaction() {
-                        block.compact(pairs, &mut scratch.fresh);
-                    }
-                    scratch.refreshes
+                SCRATCH.with(|cell| match cell.try_borrow_mut() {
+                    Ok(mut scratch) => evaluate_chunk(pairs, block, energy, ctx, &mut scratch),
+                    // Entered again on this thread (a law running parallel work of its own).
+                    Err(_) => evaluate_chunk(pairs, block, energy, ctx, &mut Scratch::default()),
                 })
             })
             .sum();
@@ -1559,6 +1540,39 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
 fn turn_reach(bi: &BodyState, bj: &BodyState, shapes: &[ShapeEntry]) -> Real {
     Real::from(bi.turned) * shapes[bi.shape as usize].core_radius
         + Real::from(bj.turned) * shapes[bj.shape as usize].core_radius
+}
+
+/// Evaluates one chunk of pairs with its block, booking energies per class in `energy`;
+/// returns the number of level-2 refreshes.
+fn evaluate_chunk(
+    pairs: &mut [Pair],
+    block: &mut Block,
+    energy: &mut [[Real; 2]],
+    ctx: &EvalContext,
+    scratch: &mut Scratch,
+) -> u64 {
+    scratch.refreshes = 0;
+    for k in 0..pairs.len() {
+        // The second bodies of the coming pairs are read out of order: ask for them before they
+        // are needed (the pairs and their block are read in order).
+        if let Some(p) = pairs.get(k + 8) {
+            prefetch(&ctx.bodies[p.j as usize]);
+        }
+        let pair = &mut pairs[k];
+        let mut moved = relative_motion(pair, ctx);
+        if moved >= ctx.margin {
+            refresh(pair, block, ctx, scratch);
+            moved = 0.0;
+        }
+        let d = eval_pair(pair, block, ctx, moved);
+        let e = &mut energy[pair.class as usize];
+        e[0] += d[0];
+        e[1] += d[1];
+    }
+    if block.wants_compaction() {
+        block.compact(pairs, &mut scratch.fresh);
+    }
+    scratch.refreshes
 }
 
 /// Lists the pair's candidates anew.
