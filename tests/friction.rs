@@ -111,39 +111,60 @@ fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
 
 /// Pair torques are summed as moments about the world's origin (`moment - x × force` per body):
 /// a kilometre away, the cancellation must cost no more than the positions' own resolution.
+/// A ball rolls on the board (the board is the first body of that pair) and a second one falls
+/// on it off-centre (the first ball is then the first body of the pair), both with friction.
 #[test]
-fn sphere_rolls_the_same_a_kilometre_from_the_origin() {
-    let far = [
-        (
-            "position: (0.0, 0.0, 0.0)",
-            "position: (1000.0, 0.0, 1000.0)",
-        ),
-        (
-            "position: (-0.5, 0.011, 0.0)",
-            "position: (999.5, 0.011, 1000.0)",
-        ),
-    ];
-    let run = |edits: &[(&str, &str)]| {
-        let mut b = build("sphere-launch.ron", edits);
-        b.sim.advance(10_000, &mut []); // 0.1 s: rolling since 0.063 s
-        let (_, vel, _) = only_body(&b.sim);
-        vel
+fn two_balls_spin_the_same_a_kilometre_from_the_origin() {
+    const SECOND_BALL: &str = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),
+        Body(shape: "ball", material: "clay", position: (-0.492, 0.034, 0.003), velocity: (1.0, 0.0, 0.0)),"#;
+    const CLAY_CLAY: &str = r#"contacts: [
+        (materials: ("clay", "clay"), law: "bilinear", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)),"#;
+    let first = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),"#;
+    let run = |shift: f64| {
+        let (x, z) = (1000.0 * shift, 1000.0 * shift);
+        let text = SECOND_BALL
+            .replace(
+                "(-0.5, 0.011, 0.0)",
+                &format!("({:?}, 0.011, {:?})", x - 0.5, z),
+            )
+            .replace(
+                "(-0.492, 0.034, 0.003)",
+                &format!("({:?}, 0.034, {:?})", x - 0.492, z + 0.003),
+            );
+        let board = format!("position: ({x:?}, 0.0, {z:?})");
+        let edits = [
+            (first, text.as_str()),
+            ("contacts: [", CLAY_CLAY),
+            ("position: (0.0, 0.0, 0.0)", board.as_str()),
+        ];
+        let mut b = build("sphere-launch.ron", &edits);
+        b.sim.advance(10_000, &mut []); // 0.1 s
+        let mut q = b
+            .sim
+            .world()
+            .query::<(&talus_core::Pose, &talus_core::Velocity)>();
+        let mut v: Vec<_> = q.iter().map(|(p, v)| (p.position.y, *v)).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0)); // board, lower ball, upper ball
+        v.into_iter().map(|(_, v)| v).collect::<Vec<_>>()
     };
-    let (near, away) = (run(&[]), run(&far));
-    // Spin 71 rad/s. Rounding of positions near 1414 m (3e-13 m) against the static overlap of
-    // 0.7 um moves the forces by about 4e-7 of themselves; a torque summed about the wrong point
-    // would be 1e5 times the true one.
-    let spin = near.angular.z;
-    eprintln!(
-        "spin at the origin {spin:.9} rad/s, a kilometre away {:.9}",
-        away.angular.z
-    );
-    assert!(spin < -50.0, "the sphere rolls: spin {spin} rad/s");
-    assert!(
-        (away.angular - near.angular).norm() < 1e-5 * spin.abs(),
-        "spin {:?} a kilometre away, {:?} at the origin",
-        away.angular,
-        near.angular
-    );
-    assert!((away.linear - near.linear).norm() < 1e-5 * near.linear.norm());
+    let (near, away) = (run(0.0), run(1.0));
+    assert_eq!(near.len(), 3);
+    for (k, (n, a)) in near.iter().zip(&away).enumerate().skip(1) {
+        eprintln!(
+            "ball {k}: spin at the origin {:?}, a kilometre away {:?} rad/s",
+            n.angular.as_slice(),
+            a.angular.as_slice()
+        );
+        // Spins of tens of rad/s. Rounding of positions near 1414 m (3e-13 m) against overlaps
+        // of about a micrometre moves the forces by about 1e-6 of themselves; a torque summed
+        // about the wrong point would be 1e5 times the true one.
+        assert!(n.angular.norm() > 5.0, "ball {k} spins: {:?}", n.angular);
+        assert!(
+            (a.angular - n.angular).norm() < 1e-5 * n.angular.norm(),
+            "ball {k}: spin {:?} a kilometre away, {:?} at the origin",
+            a.angular,
+            n.angular
+        );
+        assert!((a.linear - n.linear).norm() < 1e-5 * n.linear.norm());
+    }
 }

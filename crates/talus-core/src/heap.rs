@@ -30,7 +30,8 @@ pub fn release_free_heap() {
 /// arena per thread, the contact lists grown by the solver's workers and freed by other threads
 /// left holes in each (+0.3 to +0.5 MB at 25000 bricks on two threads). The solver's workers
 /// keep their scratch buffers from step to step and allocate only when a block's lists outgrow
-/// their room (about 30 allocations a step at 6300 bricks, most of them on the main thread), so
+/// their room (about 30 allocations a step at 6300 bricks, most of them outside the contacts'
+/// evaluation: the split of the vertex buffer among the integration's work items), so
 /// the shared heap's lock costs nothing measurable. To be called by a program before it starts
 /// threads.
 pub fn single_heap() {

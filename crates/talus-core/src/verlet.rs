@@ -2108,9 +2108,12 @@ mod tests {
         b.release_if_empty(&mut pairs[1]);
         assert!(pairs[1].is_far());
         assert_eq!(b.dead, unused(&b, &pairs));
-        // Compaction keeps every live entry, in pair order, with no spare room.
+        // Compaction keeps every live entry, in pair order, with no spare room, whatever the
+        // reused buffer held before.
         let before: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
-        b.compact(&mut pairs, &mut Block::default());
+        let mut fresh = Block::default();
+        fresh.set_cands(&mut Pair::new(7, 8, 0, 0, false), &listed(&[7, 8, 9]));
+        b.compact(&mut pairs, &mut fresh);
         let after: Vec<_> = pairs.iter().map(|p| features(&b, p)).collect();
         assert_eq!(before, after);
         assert_eq!((b.near.len(), b.cands.len(), b.slots.len()), (1, 3, 3));
