@@ -115,14 +115,14 @@ fn sphere_launched_sliding_ends_rolling_at_five_sevenths() {
 /// on it off-centre (the first ball is then the first body of the pair), both with friction.
 #[test]
 fn two_balls_spin_the_same_a_kilometre_from_the_origin() {
-    const SECOND_BALL: &str = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),
+    const BOTH_BALLS: &str = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),
         Body(shape: "ball", material: "clay", position: (-0.492, 0.034, 0.003), velocity: (1.0, 0.0, 0.0)),"#;
     const CLAY_CLAY: &str = r#"contacts: [
         (materials: ("clay", "clay"), law: "bilinear", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)),"#;
-    let first = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),"#;
+    let one_ball = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),"#;
     let run = |shift: f64| {
         let (x, z) = (1000.0 * shift, 1000.0 * shift);
-        let text = SECOND_BALL
+        let text = BOTH_BALLS
             .replace(
                 "(-0.5, 0.011, 0.0)",
                 &format!("({:?}, 0.011, {:?})", x - 0.5, z),
@@ -133,7 +133,7 @@ fn two_balls_spin_the_same_a_kilometre_from_the_origin() {
             );
         let board = format!("position: ({x:?}, 0.0, {z:?})");
         let edits = [
-            (first, text.as_str()),
+            (one_ball, text.as_str()),
             ("contacts: [", CLAY_CLAY),
             ("position: (0.0, 0.0, 0.0)", board.as_str()),
         ];
