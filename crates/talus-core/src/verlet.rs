@@ -1049,7 +1049,14 @@ impl ContactTable {
     pub fn reduce_onto(&self, bodies: &mut [BodyState], then: impl Fn(&mut BodyState) + Sync) {
         let (pairs, blocks) = (&self.pairs, &self.blocks);
         let (own, j_start, j_pairs) = (&self.pair_start, &self.j_start, &self.j_pairs);
-        let force_of = |k: usize| blocks[k / PAIR_CHUNK].wrench(&pairs[k]); // None: no force
+        // A pair has a force exactly when it has an active sub-contact: the others (far pairs,
+        // and half the near ones) are skipped without reading their block.
+        let force_of = |k: usize| {
+            let p = &pairs[k];
+            (p.active > 0)
+                .then(|| blocks[k / PAIR_CHUNK].wrench(p))
+                .flatten()
+        };
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut m) = (Vector::zeros(), Vector::zeros());
             for &k in &j_pairs[j_start[b] as usize..j_start[b + 1] as usize] {
