@@ -120,8 +120,9 @@ fn two_balls_spin_the_same_a_kilometre_from_the_origin() {
     const CLAY_CLAY: &str = r#"contacts: [
         (materials: ("clay", "clay"), law: "bilinear", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)),"#;
     let one_ball = r#"Body(shape: "ball", material: "clay", position: (-0.5, 0.011, 0.0), velocity: (1.0, 0.0, 0.0)),"#;
-    let run = |shift: f64| {
-        let (x, z) = (1000.0 * shift, 1000.0 * shift);
+    // The whole device moved by `d` (m) along x and z.
+    let run = |d: f64| {
+        let (x, z) = (d, d);
         let text = BOTH_BALLS
             .replace(
                 "(-0.5, 0.011, 0.0)",
@@ -147,7 +148,7 @@ fn two_balls_spin_the_same_a_kilometre_from_the_origin() {
         v.sort_by(|a, b| a.0.total_cmp(&b.0)); // board, lower ball, upper ball
         v.into_iter().map(|(_, v)| v).collect::<Vec<_>>()
     };
-    let (near, away) = (run(0.0), run(1.0));
+    let (near, away) = (run(0.0), run(1000.0));
     assert_eq!(near.len(), 3);
     for (k, (n, a)) in near.iter().zip(&away).enumerate().skip(1) {
         eprintln!(

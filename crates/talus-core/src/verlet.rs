@@ -1052,10 +1052,9 @@ impl ContactTable {
         // A pair has a force exactly when it has an active sub-contact: the others (far pairs,
         // and half the near ones) are skipped without reading their block.
         let force_of = |k: usize| {
-            let p = &pairs[k];
-            (p.active > 0)
-                .then(|| blocks[k / PAIR_CHUNK].wrench(p))
-                .flatten()
+            let (p, block) = (&pairs[k], &blocks[k / PAIR_CHUNK]);
+            debug_assert!(p.active > 0 || block.wrench(p).is_none());
+            (p.active > 0).then(|| block.wrench(p)).flatten()
         };
         bodies.par_iter_mut().enumerate().for_each(|(b, body)| {
             let (mut f, mut m) = (Vector::zeros(), Vector::zeros());
