@@ -5,4 +5,6 @@ pub mod bench;
 pub mod calibrate;
 pub mod ronedit;
 pub mod run;
+pub mod runlock;
 pub mod sweep;
+pub mod threads;

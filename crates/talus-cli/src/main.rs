@@ -37,9 +37,10 @@ enum Command {
         /// scenario's laws and gate: a variant of the model on the same packing.
         #[arg(long, conflicts_with = "from")]
         prepared: Option<PathBuf>,
-        /// Solver threads (default: one per core). Results do not depend on it.
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Solver threads (default: one per core; more than the cores are capped to them).
+        /// Results do not depend on it.
+        #[arg(long, value_parser = talus::threads::parse)]
+        threads: Option<usize>,
     },
     /// Check a scenario file without running it.
     Check {
@@ -78,14 +79,14 @@ enum Command {
     /// Time steps of a prepared pour of bricks flowing on a 45 deg board; prints one JSON object.
     Bench {
         /// Number of bricks.
-        #[arg(long, default_value_t = 6300)]
-        bodies: usize,
+        #[arg(long, default_value_t = 6300, value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
+        bodies: u32,
         /// Steps to time.
-        #[arg(long, default_value_t = 2000)]
+        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
         steps: u64,
-        /// Solver threads (default: one per core).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Solver threads (default: one per core; more than the cores are capped to them).
+        #[arg(long, value_parser = talus::threads::parse)]
+        threads: Option<usize>,
         /// Folder of the cached prepared states.
         #[arg(long, default_value = "runs/bench")]
         cache: PathBuf,
@@ -123,7 +124,7 @@ fn main() -> ExitCode {
                 from,
                 fresh,
                 prepared,
-                threads,
+                threads: talus::threads::resolve(threads),
             },
         ),
         Command::Check { scenario } => check(&scenario),
@@ -136,9 +137,9 @@ fn main() -> ExitCode {
             subcontact_margin,
         } => {
             let opts = talus::bench::BenchOptions {
-                bodies,
+                bodies: bodies as usize,
                 steps,
-                threads,
+                threads: talus::threads::resolve(threads),
                 cache,
                 pair_margin,
                 subcontact_margin,

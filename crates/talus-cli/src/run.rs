@@ -7,7 +7,8 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use talus_core::driver::{run as drive, Progress, RunPlan, RunStats};
+use talus_core::driver::{run as drive, run_started, Progress, RunPlan, RunStats};
+use talus_core::snapshot::RunRecord;
 use talus_core::observer::Observer;
 use talus_core::output::write_atomic;
 use talus_core::{Real, Simulation, SimulationError};
@@ -79,7 +80,9 @@ struct PackingSummary {
 }
 
 /// Runs `plan` with a progress bar; tracks the worst energy balance error; writes periodic
-/// checkpoints.
+/// checkpoints, each with the record of the run's start. `resumed`: the record of the run this
+/// one continues, its observers already resumed.
+#[allow(clippy::too_many_arguments)]
 fn drive_with_bar(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
@@ -88,6 +91,7 @@ fn drive_with_bar(
     quiet: bool,
     label: &str,
     checkpoint_every: Option<Real>,
+    resumed: Option<RunRecord>,
 ) -> Result<(RunStats, f64, f64), SimulationError> {
     let bar = if quiet {
         ProgressBar::hidden()
@@ -99,27 +103,41 @@ fn drive_with_bar(
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_prefix(label.to_string());
-    let initial = sim.budget();
-    let start_total = initial.total();
-    let (mut worst, mut drop): (f64, f64) = (0.0, 0.0);
+    let now = sim.budget();
+    let record = resumed.unwrap_or(RunRecord {
+        start_time: sim.time(),
+        start_steps: sim.steps(),
+        initial_total: now.total(),
+        initial_potential: now.potential,
+        worst_balance: 0.0,
+        energy_drop: 0.0,
+    });
+    let start_total = record.initial_total;
+    let (mut worst, mut drop): (f64, f64) = (record.worst_balance, record.energy_drop);
     let mut next_checkpoint = checkpoint_every.map(|c| sim.time() + c);
-    let start_time = sim.time();
+    let start_time = record.start_time;
     // Without a terminal (a batch job's log) the bar is invisible: a line a minute instead.
     let log_lines = !quiet && !std::io::stderr().is_terminal();
     let mut next_line = 60.0;
-    let result = drive(sim, observers, plan, out_dir, |sim, p: &Progress| {
+    let on_sample = |sim: &mut Simulation, p: &Progress| {
+        let b = sim.budget();
+        worst = worst.max((b.total() - start_total).abs());
+        drop = drop
+            .max(record.initial_potential - b.potential)
+            .max(b.dissipated());
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
-                checkpoint::write(&out_dir.join("checkpoint.json"), &sim.snapshot())
+                let mut snap = sim.snapshot();
+                snap.run = Some(RunRecord {
+                    worst_balance: worst,
+                    energy_drop: drop,
+                    ..record
+                });
+                checkpoint::write(&out_dir.join("checkpoint.json"), &snap)
                     .map_err(SimulationError::Output)?;
                 next_checkpoint = Some(next + every);
             }
         }
-        let b = sim.budget();
-        worst = worst.max((b.total() - start_total).abs());
-        drop = drop
-            .max(initial.potential - b.potential)
-            .max(b.dissipated());
         let frac = ((p.time - start_time) / (p.end_time - start_time)).clamp(0.0, 1.0);
         bar.set_position((frac * 1000.0) as u64);
         let rate = p.steps as f64 / p.wall_s.max(1e-9);
@@ -138,7 +156,12 @@ fn drive_with_bar(
         }
         bar.set_message(status);
         Ok(())
-    });
+    };
+    let result = if resumed.is_some() {
+        run_started(sim, observers, plan, on_sample)
+    } else {
+        drive(sim, observers, plan, out_dir, on_sample)
+    };
     bar.finish_and_clear();
     let stats = result?;
     Ok((stats, worst, drop))
@@ -156,6 +179,10 @@ pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     if let Err(e) = std::fs::create_dir_all(&out_dir) {
         return fail(&format!("cannot create {}: {e}", out_dir.display()));
     }
+    let _lock = match crate::runlock::RunLock::take(&out_dir) {
+        Ok(l) => l,
+        Err(e) => return fail(&e),
+    };
     match run_in(&loaded, &out_dir, opts) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(&e),
@@ -203,17 +230,65 @@ fn run_in(
     // The starting state: a checkpoint, a prepared packing, or the scenario's bodies.
     let mut preparation_wall_s = 0.0;
     let mut packing = None;
+    let mut resumed = None;
     if let Some(from) = &opts.from {
         let snap = checkpoint::read(from)?;
         built
             .sim
             .restore(&snap)
             .map_err(|e| format!("{}: {e}", from.display()))?;
-        eprintln!(
-            "talus: restarted from {} at t = {} s",
-            from.display(),
-            snap.time
-        );
+        // A checkpoint of a run goes on to that run's end; a packing without a run record
+        // (a prepared.json, another tool's file) runs the scenario's duration from its time.
+        if let Some(r) = snap.run {
+            let end = r.start_time + s.duration;
+            built.plan.duration = end - snap.time;
+            if built.plan.duration < 0.5 * s.dt {
+                return Err(format!(
+                    "{}: the checkpoint is at t = {} s, the end of the run it was taken in \
+                     (started at {} s, duration {} s): nothing left to run",
+                    from.display(),
+                    snap.time,
+                    r.start_time,
+                    s.duration
+                ));
+            }
+        }
+        let own_folder = from
+            .parent()
+            .and_then(|p| p.canonicalize().ok())
+            .zip(out_dir.canonicalize().ok())
+            .is_some_and(|(a, b)| a == b);
+        match snap.run {
+            Some(r) if own_folder => {
+                for (o, def) in built.observers.iter_mut().zip(&s.observers) {
+                    if !o.resume(&built.sim, out_dir, &r).map_err(|e| e.to_string())? {
+                        return Err(format!(
+                            "observer `{}` cannot continue its outputs in {} from t = {} s \
+                             (missing, or ending before the checkpoint): resume into another \
+                             folder with --out",
+                            def.name,
+                            out_dir.display(),
+                            snap.time
+                        ));
+                    }
+                }
+                resumed = Some(r);
+                eprintln!(
+                    "talus: resuming from {} at t = {} s, appending to the outputs of {} \
+                     (rows after t dropped) until t = {} s",
+                    from.display(),
+                    snap.time,
+                    out_dir.display(),
+                    snap.time + built.plan.duration
+                );
+            }
+            _ => eprintln!(
+                "talus: restarted from {} at t = {} s, until t = {} s",
+                from.display(),
+                snap.time,
+                snap.time + built.plan.duration
+            ),
+        }
     } else if s.preparation.is_some() || opts.prepared.is_some() {
         let prepared = opts
             .prepared
@@ -231,6 +306,7 @@ fn run_in(
                 out_dir,
                 opts.quiet,
                 "preparing",
+                None,
                 None,
             )
             .map_err(|e| e.to_string())?;
@@ -273,6 +349,7 @@ fn run_in(
         opts.quiet,
         "running",
         s.checkpoint_interval,
+        resumed,
     )
     .map_err(|e| e.to_string())?;
     let (slope_deg, top_point_m) = loaded.report_geometry();
@@ -281,7 +358,7 @@ fn run_in(
         bricks,
         dt: s.dt,
         critical_dt: built.critical_dt,
-        steps: stats.steps,
+        steps: resumed.map_or(stats.steps, |r| built.sim.steps() - r.start_steps),
         simulated_s: built.sim.time(),
         wall_s: stats.wall_s,
         preparation_wall_s,

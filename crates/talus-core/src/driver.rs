@@ -49,12 +49,25 @@ pub fn run(
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     out_dir: &Path,
-    mut on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+    on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
-    let out = |e: std::io::Error| SimulationError::Output(e.to_string());
     for o in observers.iter_mut() {
         o.start(sim, out_dir).map_err(out)?;
     }
+    run_started(sim, observers, plan, on_sample)
+}
+
+fn out(e: std::io::Error) -> SimulationError {
+    SimulationError::Output(e.to_string())
+}
+
+/// [`run`] for observers already started (or resumed, see [`Observer::resume`]).
+pub fn run_started(
+    sim: &mut Simulation,
+    observers: &mut [Box<dyn Observer>],
+    plan: &RunPlan,
+    mut on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+) -> Result<RunStats, SimulationError> {
     let dt = sim.settings().dt;
     let start_step = sim.steps();
     let total = (plan.duration / dt).round() as u64;

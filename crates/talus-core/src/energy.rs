@@ -72,6 +72,36 @@ impl EnergyLedger {
     pub fn materials(&self) -> usize {
         self.materials
     }
+
+    /// Checks a ledger read from a file: sized for `materials` materials, every entry finite.
+    pub fn check(&self, materials: usize) -> Result<(), String> {
+        if self.materials != materials {
+            return Err(format!(
+                "it counts {} materials, the checkpoint names {materials}",
+                self.materials
+            ));
+        }
+        if self.dissipated.len() != materials * materials {
+            return Err(format!(
+                "`dissipated` has {} entries, expected {} ({materials} x {materials} material \
+                 pairs)",
+                self.dissipated.len(),
+                materials * materials
+            ));
+        }
+        if let Some(k) = self
+            .dissipated
+            .iter()
+            .position(|d| !d.iter().all(|x| x.is_finite()))
+        {
+            let (a, b) = (k / materials, k % materials);
+            return Err(format!(
+                "the dissipation of material pair ({a}, {b}) is not finite: {:?}",
+                self.dissipated[k]
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Dissipation of one material pair, for output.

@@ -16,6 +16,7 @@ pub mod output;
 pub mod packing;
 pub mod params;
 pub mod simulation;
+pub mod snapcheck;
 pub mod snapshot;
 mod verlet;
 

@@ -70,6 +70,19 @@ pub trait Observer: Send {
     fn start(&mut self, _sim: &Simulation, _out_dir: &Path) -> std::io::Result<()> {
         Ok(())
     }
+    /// Called instead of [`Observer::start`] when a run resumes from a checkpoint into the
+    /// folder of the run that wrote it: keep the outputs up to the current time (dropping what
+    /// the interrupted run wrote after it), and append from there as the uninterrupted run
+    /// would. `run` is where that run started. `Ok(false)`: this observer cannot (the resume is
+    /// refused before the first step).
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        _out_dir: &Path,
+        _run: &crate::snapshot::RunRecord,
+    ) -> std::io::Result<bool> {
+        Ok(false)
+    }
     /// Whether [`Observer::after_step`] must be called after every step.
     fn every_step(&self) -> bool {
         false

@@ -211,6 +211,12 @@ impl Simulation {
         ShapeRef(self.solver.shapes.len() as u32 - 1)
     }
 
+    /// Empties the shape table; only while no body refers to a shape (a restore).
+    pub(crate) fn clear_shapes(&mut self) {
+        assert!(self.solver.bodies.is_empty());
+        self.solver.shapes.clear();
+    }
+
     /// The shape behind a [`ShapeRef`].
     pub fn shape(&self, s: ShapeRef) -> &SpheroPolyhedron {
         &self.solver.shapes[s.0 as usize].shape

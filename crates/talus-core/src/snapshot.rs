@@ -111,6 +111,30 @@ pub struct Snapshot {
     pub contacts: Vec<ContactRecord>,
     /// Cumulative dissipation.
     pub ledger: EnergyLedger,
+    /// Where the run that wrote this checkpoint started, for a resume into its folder; absent
+    /// in prepared packings and in files from other tools.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run: Option<RunRecord>,
+}
+
+/// The start of the run a checkpoint was taken in: what a resume needs to continue its outputs
+/// and its summary as the uninterrupted run would.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Simulated time at which the run started (s); it ends at this plus the scenario's
+    /// duration.
+    pub start_time: Real,
+    /// Step count at the start.
+    pub start_steps: u64,
+    /// Total energy (potential + kinetic + stored + dissipated) at the start (J): the reference
+    /// of the balance error.
+    pub initial_total: Real,
+    /// Potential energy at the start (J).
+    pub initial_potential: Real,
+    /// Largest |balance error| so far (J).
+    pub worst_balance: Real,
+    /// Largest energy drop so far (J): released potential or dissipated energy.
+    pub energy_drop: Real,
 }
 
 fn a3(v: &Vector) -> [Real; 3] {
@@ -212,6 +236,7 @@ impl Simulation {
             bodies,
             contacts,
             ledger: s.ledger.clone(),
+            run: None,
         }
     }
 
@@ -225,26 +250,14 @@ impl Simulation {
                 snap.format, snap.version
             ));
         }
-        if snap.materials != self.materials() {
-            return Err(format!(
-                "the checkpoint's materials {:?} differ from the scenario's {:?}",
-                snap.materials,
-                self.materials()
-            ));
-        }
-        let nb = snap.bodies.len() as u32;
-        for b in &snap.bodies {
-            if b.shape as usize >= snap.shapes.len() || b.material as usize >= snap.materials.len()
-            {
-                return Err("a body refers to a missing shape or material".into());
-            }
-        }
-        let shapes = (snap.shapes.iter())
-            .map(ShapeRecord::shape)
+        crate::snapcheck::check_snapshot(snap)?;
+        crate::snapcheck::check_against(snap, self)?;
+        let shapes = (snap.shapes.iter().enumerate())
+            .map(|(k, s)| s.shape().map_err(|e| format!("shapes[{k}]: {e}")))
             .collect::<Result<Vec<_>, _>>()?;
         let shape_of = |b: u32| &shapes[snap.bodies[b as usize].shape as usize];
         for c in &snap.contacts {
-            if c.i >= c.j || c.j >= nb {
+            if c.i >= c.j || c.j >= snap.bodies.len() as u32 {
                 return Err(format!(
                     "contact ({}, {}) does not name two bodies in order",
                     c.i, c.j
@@ -271,6 +284,9 @@ impl Simulation {
         self.fresh_world();
         let free = snap.bodies.iter().filter(|b| b.support.is_none()).count();
         self.reserve_bodies(free as u32);
+        // The checkpoint's shapes replace the table: kept beside them, the scenario's would be
+        // written again into every later checkpoint, which would grow with each restart.
+        self.clear_shapes();
         let base = self.shape_count() as u32;
         for shape in shapes {
             self.add_shape(shape);

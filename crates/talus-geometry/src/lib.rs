@@ -10,6 +10,7 @@ pub mod mass;
 pub mod math;
 pub mod posed;
 pub mod shape;
+pub mod solid;
 
 pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubContactKind};
 pub use mass::MassProperties;

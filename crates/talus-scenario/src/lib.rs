@@ -7,7 +7,9 @@
 
 pub mod checkpoint;
 pub mod rng;
+pub mod ronkeys;
 pub mod schema;
+pub mod validate;
 
 use schema::*;
 use std::collections::{BTreeMap, HashMap};
@@ -68,8 +70,10 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
     parse(&text, path)
 }
 
-/// Parses scenario text; `file` is only used in errors.
+/// Parses scenario text; `file` is only used in errors. A UTF-8 byte-order mark is skipped; a
+/// key given twice in one map or struct is refused (serde would keep the last one silently).
 pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let scenario: Scenario = ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)
@@ -79,6 +83,17 @@ pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
             entry: String::new(),
             message: e.code.to_string(),
         })?;
+    if let Some(d) = ronkeys::find_duplicate_key(text) {
+        return Err(ScenarioError {
+            file: file.to_path_buf(),
+            position: Some(d.at),
+            entry: d.key.clone(),
+            message: format!(
+                "`{}` is given twice in one map or struct (first on line {}): each key once",
+                d.key, d.first_line
+            ),
+        });
+    }
     Ok(Loaded {
         scenario,
         file: file.to_path_buf(),
@@ -204,6 +219,11 @@ impl Loaded {
             })?),
         };
         let positive = |x: f64| x > 0.0 && x.is_finite();
+        let problem = |(entry, at, msg): validate::Problem| {
+            let at: Vec<&str> = at.iter().map(String::as_str).collect();
+            self.err(entry, &at, msg)
+        };
+        validate::check_numbers(s).map_err(problem)?;
         for (field, v) in [
             ("dt", s.dt),
             ("duration", s.duration),
@@ -229,6 +249,9 @@ impl Loaded {
                 ));
             }
         }
+
+        // Sizes, before anything is allocated.
+        validate::check_size(s).map_err(problem)?;
 
         // Materials.
         let mut materials: HashMap<&str, u16> = HashMap::new();
@@ -386,6 +409,20 @@ impl Loaded {
             let key = (shape_name.clone(), m);
             if !free.contains_key(&key) {
                 let mp = MassProperties::integrate(sh, density, 256);
+                let i = mp.principal_inertia;
+                if !(mp.mass > 0.0 && mp.mass.is_finite() && i.min() > 0.0 && i.max().is_finite())
+                {
+                    return Err(self.err(
+                        entry.clone(),
+                        &["shapes", &quoted(shape_name)],
+                        format!(
+                            "shape `{shape_name}` of free bodies has no volume (mass {:e} kg, \
+                             inertia {:?} kg m^2): a free body needs a solid shape",
+                            mp.mass,
+                            [i.x, i.y, i.z]
+                        ),
+                    ));
+                }
                 let to_principal = mp.principal_frame.inverse();
                 let com = mp.centre_of_mass;
                 let principal = sh.transformed(|v| to_principal * (v - com));
@@ -651,8 +688,11 @@ pub fn rotation(o: &Orientation) -> Result<Rotation, String> {
         Orientation::Identity => Ok(Rotation::identity()),
         Orientation::AxisAngle { axis, degrees } => {
             let a = v3(*axis);
-            if !(a.norm() > 0.0) || !degrees.is_finite() {
-                return Err("an AxisAngle needs a non-zero axis and a finite angle".into());
+            if !(a.norm() > 0.0 && a.norm().is_finite()) || !degrees.is_finite() {
+                return Err(format!(
+                    "an AxisAngle needs a finite non-zero axis and a finite angle, got axis \
+                     {axis:?} and {degrees} deg"
+                ));
             }
             Ok(Rotation::from_axis_angle(
                 &nalgebra_unit(a),
@@ -661,8 +701,10 @@ pub fn rotation(o: &Orientation) -> Result<Rotation, String> {
         }
         Orientation::Quaternion { w, i, j, k } => {
             let q = talus_core::geometry::math::Quaternion::new(*w, *i, *j, *k);
-            if !(q.norm() > 0.0) {
-                return Err("a Quaternion must not be zero".into());
+            if !(q.norm() > 0.0 && q.norm().is_finite()) {
+                return Err(format!(
+                    "a Quaternion must be finite and not zero, got ({w}, {i}, {j}, {k})"
+                ));
             }
             Ok(Rotation::from_quaternion(q))
         }
@@ -686,7 +728,7 @@ pub fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
             width,
             radius,
         } => {
-            if !(*length > 0.0 && *width > 0.0) {
+            if !(*length > 0.0 && *width > 0.0 && length.is_finite() && width.is_finite()) {
                 return Err(format!(
                     "a board needs a positive length and width (m), got {length} x {width}"
                 ));
@@ -705,7 +747,10 @@ pub fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
             *radius,
         ),
     };
-    r.map_err(|e| e.to_string())
+    let shape = r.map_err(|e| e.to_string())?;
+    // A core of several faces must be a closed convex solid facing outwards.
+    talus_geometry::solid::check_solid(&shape)?;
+    Ok(shape)
 }
 
 /// A `(name: number, ...)` or `{"name": number}` value as a map of numbers.

@@ -82,6 +82,54 @@ impl Observer for EnergyObserver {
         self.row(&sim.budget());
         self.flush()
     }
+
+    fn resume(
+        &mut self,
+        sim: &Simulation,
+        out_dir: &Path,
+        run: &talus_core::snapshot::RunRecord,
+    ) -> std::io::Result<bool> {
+        let path = out_dir.join("energy.csv");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            return Ok(false);
+        };
+        let b = sim.budget();
+        let head = header(&b);
+        if !text.starts_with(&head) {
+            return Ok(false);
+        }
+        // Rows up to the checkpoint's time (written with 6 decimals); the row of that time must
+        // be there, and the rows after it (the interrupted run's last ones) are dropped.
+        let slack = (0.5 * sim.settings().dt).max(1e-6);
+        let (mut kept, mut last) = (head.clone(), None);
+        for line in text[head.len()..].lines() {
+            let t: Real = match line.split(',').next().map(str::parse) {
+                Some(Ok(t)) => t,
+                _ => break, // a torn last row
+            };
+            if t > sim.time() + slack {
+                break;
+            }
+            let err: Real = line
+                .rsplit(',')
+                .next()
+                .and_then(|x| x.parse().ok())
+                .unwrap_or(Real::NAN);
+            self.worst = self.worst.max(err.abs());
+            kept.push_str(line);
+            kept.push('\n');
+            last = Some(t);
+        }
+        if last.is_none_or(|t| (t - sim.time()).abs() > slack) {
+            return Ok(false);
+        }
+        self.csv = kept;
+        self.initial_total = Some(run.initial_total);
+        self.initial_potential = run.initial_potential;
+        self.path = Some(path);
+        self.flush()?;
+        Ok(true)
+    }
 }
 
 impl EnergyObserver {
