@@ -8,9 +8,9 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use talus_core::driver::{run as drive, run_started, Progress, RunPlan, RunStats};
-use talus_core::snapshot::RunRecord;
 use talus_core::observer::Observer;
 use talus_core::output::write_atomic;
+use talus_core::snapshot::RunRecord;
 use talus_core::{Real, Simulation, SimulationError};
 use talus_scenario::checkpoint;
 
@@ -261,7 +261,10 @@ fn run_in(
         match snap.run {
             Some(r) if own_folder => {
                 for (o, def) in built.observers.iter_mut().zip(&s.observers) {
-                    if !o.resume(&built.sim, out_dir, &r).map_err(|e| e.to_string())? {
+                    if !o
+                        .resume(&built.sim, out_dir, &r)
+                        .map_err(|e| e.to_string())?
+                    {
                         return Err(format!(
                             "observer `{}` cannot continue its outputs in {} from t = {} s \
                              (missing, or ending before the checkpoint): resume into another \

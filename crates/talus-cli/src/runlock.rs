@@ -65,7 +65,10 @@ impl RunLock {
                 Err(e) => return Err(format!("cannot lock {}: {e}", path.display())),
             }
         }
-        Err(format!("cannot lock {}: it keeps being taken", path.display()))
+        Err(format!(
+            "cannot lock {}: it keeps being taken",
+            path.display()
+        ))
     }
 }
 

@@ -15,15 +15,16 @@ fn finite<const N: usize>(a: &[Real; N]) -> bool {
 /// Checks that `snap` is consistent in itself (see the module's documentation).
 pub fn check_snapshot(snap: &Snapshot) -> Result<(), String> {
     if !(snap.time >= 0.0 && snap.time.is_finite()) {
-        return Err(format!("`time` must be a finite time >= 0 s, got {}", snap.time));
+        return Err(format!(
+            "`time` must be a finite time >= 0 s, got {}",
+            snap.time
+        ));
     }
     if !(snap.dt > 0.0 && snap.dt.is_finite()) {
         return Err(format!("`dt` must be a positive time (s), got {}", snap.dt));
     }
     let n = snap.materials.len();
-    snap.ledger
-        .check(n)
-        .map_err(|e| format!("ledger: {e}"))?;
+    snap.ledger.check(n).map_err(|e| format!("ledger: {e}"))?;
     for (k, b) in snap.bodies.iter().enumerate() {
         let what = match &b.support {
             Some(name) => format!("bodies[{k}] (support `{name}`)"),
@@ -68,7 +69,9 @@ pub fn check_snapshot(snap: &Snapshot) -> Result<(), String> {
         }
         if b.support.is_none() {
             let (Some(m), Some(i)) = (b.mass, b.inertia) else {
-                return Err(format!("{what}: a free body needs a `mass` and an `inertia`"));
+                return Err(format!(
+                    "{what}: a free body needs a `mass` and an `inertia`"
+                ));
             };
             if !(m > 0.0 && m.is_finite()) {
                 return Err(format!("{what}: `mass` must be > 0 kg, got {m}"));
@@ -83,12 +86,17 @@ pub fn check_snapshot(snap: &Snapshot) -> Result<(), String> {
     for (k, c) in snap.contacts.iter().enumerate() {
         let s = &c.state;
         let ok = finite(&c.point)
-            && [s.overlap, s.normal_force, s.stored_normal, s.stored_tangential]
-                .iter()
-                .chain(s.extra.iter())
-                .chain(s.normal.iter())
-                .chain(s.tangential_force.iter())
-                .all(|x| x.is_finite());
+            && [
+                s.overlap,
+                s.normal_force,
+                s.stored_normal,
+                s.stored_tangential,
+            ]
+            .iter()
+            .chain(s.extra.iter())
+            .chain(s.normal.iter())
+            .chain(s.tangential_force.iter())
+            .all(|x| x.is_finite());
         if !ok {
             return Err(format!(
                 "contacts[{k}] (bodies {} and {}): a number of its state is not finite",
@@ -112,9 +120,10 @@ fn same_shape(a: &ShapeRecord, b: &ShapeRecord) -> bool {
         && a.free_edges == b.free_edges
         && a.vertices.len() == b.vertices.len()
         && (a.radius - b.radius).abs() <= 1e-9 * scale
-        && a.vertices.iter().zip(&b.vertices).all(|(p, q)| {
-            p.iter().zip(q).all(|(x, y)| (x - y).abs() <= 1e-9 * scale)
-        })
+        && a.vertices
+            .iter()
+            .zip(&b.vertices)
+            .all(|(p, q)| p.iter().zip(q).all(|(x, y)| (x - y).abs() <= 1e-9 * scale))
 }
 
 /// Checks that `snap` belongs to the scenario `sim` was built from: the same materials, the same
@@ -145,7 +154,11 @@ pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
              checkpoint of another scenario"
         ));
     }
-    let mut theirs: Vec<String> = snap.bodies.iter().filter_map(|b| b.support.clone()).collect();
+    let mut theirs: Vec<String> = snap
+        .bodies
+        .iter()
+        .filter_map(|b| b.support.clone())
+        .collect();
     supports.sort();
     theirs.sort();
     if supports != theirs {
@@ -165,7 +178,10 @@ pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
     used.sort_unstable();
     used.dedup();
     for k in used {
-        if !known.iter().any(|s| same_shape(s, &snap.shapes[k as usize])) {
+        if !known
+            .iter()
+            .any(|s| same_shape(s, &snap.shapes[k as usize]))
+        {
             return Err(format!(
                 "the checkpoint's shape {k} ({} vertices, radius {} m) is none of the \
                  scenario's shapes",

@@ -104,15 +104,14 @@ pub fn read(path: &Path) -> Result<Snapshot, String> {
         }
     }
     let file = std::fs::File::open(path).map_err(cannot)?;
-    let snap: Snapshot =
-        serde_json::from_reader(std::io::BufReader::new(file)).map_err(|e| {
-            format!(
-                "{}:{}:{}: not a talus checkpoint: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
+    let snap: Snapshot = serde_json::from_reader(std::io::BufReader::new(file)).map_err(|e| {
+        format!(
+            "{}:{}:{}: not a talus checkpoint: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })?;
     talus_core::snapcheck::check_snapshot(&snap).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(snap)
 }

@@ -410,8 +410,7 @@ impl Loaded {
             if !free.contains_key(&key) {
                 let mp = MassProperties::integrate(sh, density, 256);
                 let i = mp.principal_inertia;
-                if !(mp.mass > 0.0 && mp.mass.is_finite() && i.min() > 0.0 && i.max().is_finite())
-                {
+                if !(mp.mass > 0.0 && mp.mass.is_finite() && i.min() > 0.0 && i.max().is_finite()) {
                     return Err(self.err(
                         entry.clone(),
                         &["shapes", &quoted(shape_name)],

@@ -33,7 +33,10 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
         return err(
             "gravity".into(),
             &["gravity"],
-            format!("gravity must be three finite numbers (m/s^2), got {:?}", s.gravity),
+            format!(
+                "gravity must be three finite numbers (m/s^2), got {:?}",
+                s.gravity
+            ),
         );
     }
     if let Some(c) = s.checkpoint_interval {
@@ -83,12 +86,20 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
             }
         }
         if let Some(r) = &p.stop_at_rest {
-            rest(r, "preparation.stop_at_rest", &["preparation", "stop_at_rest"])?;
+            rest(
+                r,
+                "preparation.stop_at_rest",
+                &["preparation", "stop_at_rest"],
+            )?;
         }
     }
     if let Some(a) = s.slope_deg {
         if !a.is_finite() {
-            return err("slope_deg".into(), &["slope_deg"], format!("must be finite, got {a}"));
+            return err(
+                "slope_deg".into(),
+                &["slope_deg"],
+                format!("must be finite, got {a}"),
+            );
         }
     }
     if let Some(p) = s.top_point {
@@ -111,7 +122,10 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
                 return err(
                     format!("supports[{k}].{field}"),
                     &at,
-                    format!("`{field}` of support `{}` must be finite, got {v:?}", d.name),
+                    format!(
+                        "`{field}` of support `{}` must be finite, got {v:?}",
+                        d.name
+                    ),
                 );
             }
         }
@@ -153,8 +167,11 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
             } => {
                 any |= counts.iter().all(|&c| c > 0) && limit.is_none_or(|l| l > 0);
                 let at = ["bodies", &q(shape)];
-                for (field, v) in [("origin", origin), ("spacing", spacing), ("velocity", velocity)]
-                {
+                for (field, v) in [
+                    ("origin", origin),
+                    ("spacing", spacing),
+                    ("velocity", velocity),
+                ] {
                     if !finite3(v) {
                         return err(
                             format!("{entry}.{field}"),
@@ -211,9 +228,7 @@ pub fn body_count(s: &Scenario) -> u64 {
         .map(|d| match d {
             BodiesDef::Body { .. } => 1u64,
             BodiesDef::Lattice { counts, limit, .. } => {
-                let sites = counts
-                    .iter()
-                    .fold(1u64, |n, &c| n.saturating_mul(c as u64));
+                let sites = counts.iter().fold(1u64, |n, &c| n.saturating_mul(c as u64));
                 limit.map_or(sites, |l| sites.min(l as u64))
             }
         })
