@@ -234,8 +234,10 @@ pub fn load_impact(path: &Path) -> Result<Impact, CalibrationError> {
 }
 
 /// Parses the text of an impact's RON file (`file` is only used in errors).
+/// A UTF-8 byte-order mark is skipped; a key given twice in one map or struct is refused.
 pub fn parse_impact_def(text: &str, file: &Path) -> Result<ImpactDef, CalibrationError> {
-    ron::Options::default()
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let def = ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str::<ImpactDef>(text)
         .map_err(|e| {
@@ -244,7 +246,18 @@ pub fn parse_impact_def(text: &str, file: &Path) -> Result<ImpactDef, Calibratio
                 e.span.start.line,
                 format!("col {}: {}", e.span.start.col, e.code),
             )
-        })
+        })?;
+    if let Some(d) = talus_scenario::ronkeys::find_duplicate_key(text) {
+        return Err(CalibrationError::at(
+            file,
+            d.at.0,
+            format!(
+                "col {}: `{}` is given twice (first on line {}): each key once",
+                d.at.1, d.key, d.first_line
+            ),
+        ));
+    }
+    Ok(def)
 }
 
 /// Line (1-based) where the needles occur one after the other, or the first line.
@@ -268,6 +281,25 @@ pub fn setup_from_def(def: &ImpactDef, file: &Path, text: &str) -> Result<Setup,
         return Err(err(
             &["density"],
             format!("density must be > 0 kg/m^3, got {}", def.density),
+        ));
+    }
+    if !def.gravity.iter().all(|g| g.is_finite()) {
+        return Err(err(
+            &["gravity"],
+            format!(
+                "gravity must be three finite numbers (m/s^2), got {:?}",
+                def.gravity
+            ),
+        ));
+    }
+    if let Some(k) = def
+        .points
+        .iter()
+        .position(|p| !p.offset.iter().all(|x| x.is_finite()))
+    {
+        return Err(err(
+            &["points"],
+            format!("points[{k}]: the offset must be three finite lengths (m)"),
         ));
     }
     let shape = make_shape(&def.shape).map_err(|m| err(&["shape"], format!("shape: {m}")))?;
@@ -325,7 +357,7 @@ pub fn setup_from_def(def: &ImpactDef, file: &Path, text: &str) -> Result<Setup,
             length,
             width,
         } => {
-            if !(*length > 0.0 && *width > 0.0) {
+            if !(*length > 0.0 && *width > 0.0 && length.is_finite() && width.is_finite()) {
                 return Err(err(
                     &["support"],
                     format!(

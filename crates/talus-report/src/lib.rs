@@ -21,6 +21,7 @@ pub mod deposit;
 pub mod document;
 pub mod energy;
 pub mod figures;
+pub mod inputs;
 pub mod paper;
 
 use deposit::{Brick, Deposit, DepositCriterion};
@@ -151,7 +152,7 @@ pub fn report(run_dir: &Path) -> Result<ReportSummary, String> {
 }
 
 fn read_json(path: &Path) -> Option<serde_json::Value> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+    inputs::optional_json(path).ok().flatten()
 }
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
@@ -185,7 +186,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
         files.push(p);
         Ok(())
     };
-    let summary = read_json(&run_dir.join("summary.json"));
+    let summary = inputs::optional_json(&run_dir.join("summary.json"))?;
 
     // The deposit, from the first and the last frame.
     let frames = talus_obs_frames::list_frames(run_dir)?;
@@ -306,7 +307,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     )?;
 
     // Figure 6b.
-    let front = talus_obs_front::read(run_dir).ok();
+    let front = inputs::optional_csv(&run_dir.join("front.csv"), false, talus_obs_front::parse)?;
     if let Some(f) = &front {
         draw(
             "fig6b-front.png",
@@ -320,10 +321,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     }
 
     // Figure 8.
-    let energy = std::fs::read_to_string(run_dir.join("energy.csv"))
-        .ok()
-        .map(|t| EnergyTable::parse(&t, "energy.csv"))
-        .transpose()?;
+    let energy = inputs::optional_csv(&run_dir.join("energy.csv"), true, EnergyTable::parse)?;
     if let Some(e) = &energy {
         draw(
             "fig8-energy.png",
@@ -335,7 +333,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     }
 
     // Figure 9.
-    let slices = talus_obs_slices::read(run_dir).ok();
+    let slices = inputs::optional_csv(&run_dir.join("slices.csv"), false, talus_obs_slices::parse)?;
     if let Some(s) = &slices {
         draw(
             "fig9-slices.png",

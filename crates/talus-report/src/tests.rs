@@ -415,3 +415,37 @@ fn snapshots_are_the_frames_nearest_each_multiple_of_the_interval_and_the_last()
     // Frames sparser than the interval: each frame once.
     assert_eq!(pick_frames(&[0.0, 1.0, 2.0], 0.3), vec![0, 1, 2]);
 }
+
+#[test]
+fn damaged_inputs_are_reported_with_their_file_and_line_not_taken_for_missing_ones() {
+    let dir = synthetic_run("damaged");
+    let energy = std::fs::read_to_string(dir.join("energy.csv")).unwrap();
+    // Cut in the middle of the last number: the torn row is named, not read as a value.
+    std::fs::write(dir.join("energy.csv"), &energy[..energy.len() - 4]).unwrap();
+    let err = report(&dir).unwrap_err();
+    let rows = energy.lines().count();
+    assert!(
+        err.contains("energy.csv") && err.contains(&format!("line {rows}")),
+        "{err}"
+    );
+    // A NaN in a row.
+    let mut lines: Vec<String> = energy.lines().map(String::from).collect();
+    let mut fields: Vec<&str> = lines[2].split(',').collect();
+    fields[1] = "NaN";
+    lines[2] = fields.join(",");
+    std::fs::write(dir.join("energy.csv"), lines.join("\n") + "\n").unwrap();
+    let err = report(&dir).unwrap_err();
+    assert!(err.contains("line 3, field 2: NaN"), "{err}");
+    std::fs::write(dir.join("energy.csv"), &energy).unwrap();
+    // A summary cut short.
+    std::fs::write(
+        dir.join("summary.json"),
+        "{\"scenario\": \"synthetic-block\", \"dt\": 1e-",
+    )
+    .unwrap();
+    let err = report(&dir).unwrap_err();
+    assert!(
+        err.contains("summary.json:1:") && err.contains("cut short"),
+        "{err}"
+    );
+}
