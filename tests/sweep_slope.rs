@@ -31,6 +31,7 @@ fn slope_variant_turns_the_device_about_its_hinge() {
             seeds: None,
             duration: None,
             slope_deg: Some(35.0),
+            ..Default::default()
         }],
     };
     let runs = plan(&sweep, &base).expect("plans");

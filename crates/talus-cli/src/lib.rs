@@ -4,5 +4,6 @@
 pub mod bench;
 pub mod calibrate;
 pub mod ronedit;
+pub mod ronpath;
 pub mod run;
 pub mod sweep;

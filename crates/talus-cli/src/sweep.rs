@@ -1,7 +1,8 @@
 //! `talus sweep`: variants of a base scenario, run side by side and compared.
 //!
 //! A sweep file (RON, see `docs/sweeps.md`) names a base scenario and lists variants, each a name
-//! plus edits: the contact law and parameters of material pairs, the seed of the pour
+//! plus edits: any field of the base by path (`set`), the contact law and parameters of
+//! material pairs, the seed of the pour
 //! (`random_orientation_seed` of every `Lattice`), the duration. With `seeds: [...]` every
 //! variant runs once per seed, so that the comparison gives a mean and a spread over packings.
 //!
@@ -13,6 +14,7 @@
 //! the cores. Then `comparison.csv`, `comparison.md` and PNG plots are written.
 
 use crate::ronedit::{self, Edits, Node};
+use crate::ronpath;
 use crate::run::{self, RunOptions};
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -38,7 +40,7 @@ pub struct SweepFile {
 }
 
 /// One variant: a name and its edits of the base scenario.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Variant {
     /// Name, used in folder names and tables (letters, digits, `-`, `_`).
@@ -56,6 +58,15 @@ pub struct Variant {
     /// fixed supports) turns the device by the difference. Each angle pours its own packing.
     #[serde(default)]
     pub slope_deg: Option<f64>,
+    /// Any value of the base, by field path (see [`crate::ronpath`]), set to the given RON
+    /// text: `{"dt": "2e-5", "supports[name=gate].removed_at": "0.05"}`.
+    #[serde(default)]
+    pub set: std::collections::BTreeMap<String, String>,
+    /// The variant's edits leave the pour as it is: it starts from the base's packing of the
+    /// same seed even where an edit would otherwise make it pour its own (a time step or a
+    /// board's radius studied on the avalanche alone, say).
+    #[serde(default)]
+    pub same_packing: bool,
 }
 
 /// Options of `talus sweep`.
@@ -127,6 +138,49 @@ fn render_contact(c: &ContactDef) -> Result<String, String> {
     ))
 }
 
+/// The fields of a scenario that the preparation (the pour) does not read.
+const RUN_ONLY: &[&str] = &[
+    "name",
+    "description",
+    "duration",
+    "output_interval",
+    "stop_at_rest",
+    "observers",
+    "checkpoint_interval",
+    "assumptions",
+    "slope_deg",
+    "top_point",
+];
+
+/// Whether setting `path` changes the packing a preparation pours: not for the fields the pour
+/// does not read, a support's removal time (the pour keeps the gate closed), or a contact pair
+/// the preparation gives a law of its own; yes for everything else.
+fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
+    if root.field("preparation").is_none() {
+        return false;
+    }
+    let head = path.split(['.', '[']).next().unwrap_or("");
+    if RUN_ONLY.contains(&head) {
+        return false;
+    }
+    if head == "supports" && path.ends_with(".removed_at") {
+        return false;
+    }
+    if head == "contacts" {
+        let item = path.find(']').map_or(path, |k| &path[..=k]);
+        if let Ok(ronpath::Target::Value(node)) = ronpath::resolve(root, item) {
+            let m: Vec<&str> = node
+                .field("materials")
+                .map(|m| m.items().iter().filter_map(|x| x.str()).collect())
+                .unwrap_or_default();
+            if m.len() == 2 && prep_contacts.iter().any(|n| pair_matches(n, m[0], m[1])) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// The runs of a sweep: every variant with every seed, as standalone scenario texts.
 pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
     let root = ronedit::parse(base).map_err(|e| format!("base scenario: {e}"))?;
@@ -194,6 +248,8 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 format!("{:?}", format!("{base_name}-{name}")),
             );
             let mut packing = format!("seed-{}", seed.map_or("base".into(), |s| s.to_string()));
+            // Whether an edit changes the pour, so that the variant needs a packing of its own.
+            let mut changed = false;
             for c in &v.contacts {
                 let (a, b) = (&c.materials.0, &c.materials.1);
                 let node = contacts
@@ -211,7 +267,7 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 if !prep_contacts.iter().any(|n| pair_matches(n, a, b))
                     && root.field("preparation").is_some()
                 {
-                    packing.push_str(&format!("-{}", v.name));
+                    changed = true;
                 }
                 e.replace(node, text);
             }
@@ -258,7 +314,19 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                     format!("{d:?}"),
                 );
             }
-            let mut text = e.apply(base)?;
+            for (path, value) in &v.set {
+                ronpath::set(base, &root, &mut e, path, value)
+                    .map_err(|err| format!("variant `{}`: set {err}", v.name))?;
+                if changes_packing(&root, path, &prep_contacts) {
+                    changed = true;
+                }
+            }
+            if changed && !v.same_packing {
+                packing.push_str(&format!("-{}", v.name));
+            }
+            let mut text = e
+                .apply(base)
+                .map_err(|err| format!("variant `{}`: {err}", v.name))?;
             text.insert_str(
                 0,
                 &format!(
@@ -335,6 +403,12 @@ fn prepare(text: &str, name: &str, out: &Path, threads: usize) -> Result<(), Str
 pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     let (file, base) = load(path)?;
     let runs = plan(&file, &base)?;
+    // Every generated scenario is checked as `talus check` would, before anything runs.
+    for r in &runs {
+        talus_scenario::parse(&r.text, Path::new(&r.name))
+            .and_then(|l| l.build().map(|_| ()))
+            .map_err(|e| format!("variant `{}`: {e}", r.variant))?;
+    }
     if let Some(dir) = &opts.emit {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut list = String::new();
