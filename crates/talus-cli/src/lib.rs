@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod fabric;
 pub mod ronedit;
 pub mod ronpath;
 pub mod run;

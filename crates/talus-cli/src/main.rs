@@ -96,6 +96,9 @@ enum Command {
         #[arg(long, default_value_t = 5e-4)]
         subcontact_margin: f64,
     },
+    /// Measure the fabric of a packing (orientations, coordination number, solid fraction
+    /// profile); writes <packing>-fabric.json and -fabric.md beside it.
+    Fabric(talus::fabric::FabricArgs),
     /// Calibrate contact parameters from filmed single impacts (see docs/calibration.md).
     Calibrate(talus::calibrate::CalibrateArgs),
     /// Write a synthetic impact (RON + CSV) from chosen parameters, initial state and noise.
@@ -184,6 +187,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Calibrate(args) => talus::calibrate::calibrate(&args),
+        Command::Fabric(args) => talus::fabric::run(&args),
         Command::SynthImpact(args) => talus::calibrate::synth_impact(&args),
         Command::Report { run_dir } => report(&run_dir),
     }

@@ -390,11 +390,25 @@ fn prepare(text: &str, name: &str, out: &Path, threads: usize) -> Result<(), Str
     let stats = talus_core::driver::run(&mut prep.sim, &mut [], &prep.plan, dir, |_, _| Ok(()))
         .map_err(|e| e.to_string())?;
     talus_scenario::checkpoint::write(out, &prep.sim.snapshot())?;
+    // The packing's fabric, in the frame of the slope it lies on, so that pours can be compared.
+    let s = &loaded.scenario;
+    let slope_deg = s.slope_deg.unwrap_or(0.0) - s.tilt.as_ref().map_or(0.0, |t| t.degrees);
+    let f = crate::fabric::measure(
+        out,
+        &talus_report::fabric::FabricOptions {
+            slope_deg,
+            ..Default::default()
+        },
+        None,
+    )?;
     eprintln!(
-        "talus sweep: prepared {name} in {:.1} s ({} steps, {}at rest)",
+        "talus sweep: prepared {name} in {:.1} s ({} steps, {}at rest): coordination {:.2}, \
+         solid fraction {:.3}",
         stats.wall_s,
         stats.steps,
-        if stats.at_rest { "" } else { "not " }
+        if stats.at_rest { "" } else { "not " },
+        f.coordination,
+        f.core_solid_fraction
     );
     Ok(())
 }

@@ -20,6 +20,7 @@
 pub mod deposit;
 pub mod document;
 pub mod energy;
+pub mod fabric;
 pub mod figures;
 pub mod paper;
 
