@@ -26,7 +26,36 @@ fn laws_quick_sweep_runs_end_to_end() {
         .map(|e| e.unwrap().file_name())
         .collect();
     packings.sort();
-    assert_eq!(packings, ["seed-2009.json", "seed-7.json"]);
+    assert_eq!(
+        packings,
+        [
+            "seed-2009-fabric.json",
+            "seed-2009-fabric.md",
+            "seed-2009.json",
+            "seed-7-fabric.json",
+            "seed-7-fabric.md",
+            "seed-7.json"
+        ]
+    );
+    // Each packing's fabric: 100 bricks in one layer, 36.5 mm apart, each resting on the box's
+    // floor (some on a wall too), few touching another.
+    for seed in [2009, 7] {
+        let f: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(out.join(format!("prepared/seed-{seed}-fabric.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(f["bodies"], 100);
+        let (z, on_supports) = (
+            f["coordination"].as_f64().unwrap(),
+            f["support_contacts"].as_f64().unwrap(),
+        );
+        assert!(z < 1.0, "seed {seed}: coordination {z}");
+        assert!(
+            (1.0..2.0).contains(&on_supports),
+            "seed {seed}: {on_supports}"
+        );
+        assert_eq!(f["rattlers"], 0.0);
+    }
     let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     for law in [
         "bilinear",
@@ -98,6 +127,9 @@ fn laws_quick_sweep_runs_end_to_end() {
             "{law} missing from comparison.md"
         );
     }
+    // The effects of the other laws against the first variant, with their standard errors.
+    assert!(md.contains("## Effects against `bilinear`"), "{md}");
+    assert!(md.contains("| walton-braun | "), "{md}");
     for png in [
         "comparison-deposit.png",
         "comparison-angles.png",

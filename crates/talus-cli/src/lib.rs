@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod compare;
 pub mod fabric;
 pub mod ronedit;
 pub mod ronpath;

@@ -124,6 +124,12 @@ pub struct ReportSummary {
     pub dissipation_percent: Option<[f64; 4]>,
     /// Largest |energy balance error| as a fraction of the energy released by the fall.
     pub balance_error_fraction: Option<f64>,
+    /// Front velocity (m/s) when the front passes the hinge (X = 0), least-squares over the
+    /// report's window; `None` without `front.csv` or if it never got there.
+    pub front_speed_at_hinge_m_s: Option<f64>,
+    /// End of motion (s): the kinetic energy below 1 % of its peak; `None` without
+    /// `energy.csv` or if not reached.
+    pub motion_end_s: Option<f64>,
     /// Time of the first frame (s).
     pub first_frame_s: f64,
     /// Time of the last frame (s).
@@ -544,6 +550,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     doc.push(Block::Heading(2, "Energy".into()));
     let mut shares = None;
     let mut balance = None;
+    let mut motion_end = None;
     match &energy {
         Some(en) => {
             let k = en.len() - 1;
@@ -596,6 +603,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
             let released = en.released();
             let worst = en.worst_balance_error();
             balance = (released > 0.0).then(|| worst / released);
+            motion_end = en.motion_end(0.01);
             let (tp, kp) = en.kinetic_peak();
             doc.push(Block::List(vec![
                 format!(
@@ -647,10 +655,12 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     }
 
     // Front.
+    let mut front_at_hinge = None;
     doc.push(Block::Heading(2, "Front".into()));
     match &front {
         Some(f) => {
             let smooth = figures::smoothed_front_velocity(f, opts.front_window_s);
+            front_at_hinge = smooth.iter().find(|p| p.1 >= 0.0).map(|p| p.2);
             let mut items = Vec::new();
             for x in [0.0, 0.2, 0.4, 0.6, 0.8] {
                 let at = smooth.iter().find(|p| p.1 >= x);
@@ -748,6 +758,8 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
         targets_met,
         dissipation_percent: shares,
         balance_error_fraction: balance,
+        front_speed_at_hinge_m_s: front_at_hinge,
+        motion_end_s: motion_end,
         first_frame_s: first.time,
         last_frame_s: last.time,
         files,
