@@ -3,7 +3,10 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod compare;
+pub mod fabric;
 pub mod ronedit;
+pub mod ronpath;
 pub mod run;
 pub mod runlock;
 pub mod sweep;

@@ -1,7 +1,8 @@
 //! `talus sweep`: variants of a base scenario, run side by side and compared.
 //!
 //! A sweep file (RON, see `docs/sweeps.md`) names a base scenario and lists variants, each a name
-//! plus edits: the contact law and parameters of material pairs, the seed of the pour
+//! plus edits: any field of the base by path (`set`), the contact law and parameters of
+//! material pairs, the seed of the pour
 //! (`random_orientation_seed` of every `Lattice`), the duration. With `seeds: [...]` every
 //! variant runs once per seed, so that the comparison gives a mean and a spread over packings.
 //!
@@ -12,7 +13,9 @@
 //! Runs go in parallel threads, at most one per core, each run's solver getting its share of
 //! the cores. Then `comparison.csv`, `comparison.md` and PNG plots are written.
 
+pub use crate::compare::{compare, mean_spread, RunRow, DEPOSIT_KEYS};
 use crate::ronedit::{self, Edits, Node};
+use crate::ronpath;
 use crate::run::{self, RunOptions};
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -38,7 +41,7 @@ pub struct SweepFile {
 }
 
 /// One variant: a name and its edits of the base scenario.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Variant {
     /// Name, used in folder names and tables (letters, digits, `-`, `_`).
@@ -56,6 +59,15 @@ pub struct Variant {
     /// fixed supports) turns the device by the difference. Each angle pours its own packing.
     #[serde(default)]
     pub slope_deg: Option<f64>,
+    /// Any value of the base, by field path (see [`crate::ronpath`]), set to the given RON
+    /// text: `{"dt": "2e-5", "supports[name=gate].removed_at": "0.05"}`.
+    #[serde(default)]
+    pub set: std::collections::BTreeMap<String, String>,
+    /// The variant's edits leave the pour as it is: it starts from the base's packing of the
+    /// same seed even where an edit would otherwise make it pour its own (a time step or a
+    /// board's radius studied on the avalanche alone, say).
+    #[serde(default)]
+    pub same_packing: bool,
 }
 
 /// Options of `talus sweep`.
@@ -127,6 +139,49 @@ fn render_contact(c: &ContactDef) -> Result<String, String> {
     ))
 }
 
+/// The fields of a scenario that the preparation (the pour) does not read.
+const RUN_ONLY: &[&str] = &[
+    "name",
+    "description",
+    "duration",
+    "output_interval",
+    "stop_at_rest",
+    "observers",
+    "checkpoint_interval",
+    "assumptions",
+    "slope_deg",
+    "top_point",
+];
+
+/// Whether setting `path` changes the packing a preparation pours: not for the fields the pour
+/// does not read, a support's removal time (the pour keeps the gate closed), or a contact pair
+/// the preparation gives a law of its own; yes for everything else.
+fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
+    if root.field("preparation").is_none() {
+        return false;
+    }
+    let head = path.split(['.', '[']).next().unwrap_or("");
+    if RUN_ONLY.contains(&head) {
+        return false;
+    }
+    if head == "supports" && path.ends_with(".removed_at") {
+        return false;
+    }
+    if head == "contacts" {
+        let item = path.find(']').map_or(path, |k| &path[..=k]);
+        if let Ok(ronpath::Target::Value(node)) = ronpath::resolve(root, item) {
+            let m: Vec<&str> = node
+                .field("materials")
+                .map(|m| m.items().iter().filter_map(|x| x.str()).collect())
+                .unwrap_or_default();
+            if m.len() == 2 && prep_contacts.iter().any(|n| pair_matches(n, m[0], m[1])) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// The runs of a sweep: every variant with every seed, as standalone scenario texts.
 pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
     let root = ronedit::parse(base).map_err(|e| format!("base scenario: {e}"))?;
@@ -194,6 +249,8 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 format!("{:?}", format!("{base_name}-{name}")),
             );
             let mut packing = format!("seed-{}", seed.map_or("base".into(), |s| s.to_string()));
+            // Whether an edit changes the pour, so that the variant needs a packing of its own.
+            let mut changed = false;
             for c in &v.contacts {
                 let (a, b) = (&c.materials.0, &c.materials.1);
                 let node = contacts
@@ -211,7 +268,7 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 if !prep_contacts.iter().any(|n| pair_matches(n, a, b))
                     && root.field("preparation").is_some()
                 {
-                    packing.push_str(&format!("-{}", v.name));
+                    changed = true;
                 }
                 e.replace(node, text);
             }
@@ -258,7 +315,19 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                     format!("{d:?}"),
                 );
             }
-            let mut text = e.apply(base)?;
+            for (path, value) in &v.set {
+                ronpath::set(base, &root, &mut e, path, value)
+                    .map_err(|err| format!("variant `{}`: set {err}", v.name))?;
+                if changes_packing(&root, path, &prep_contacts) {
+                    changed = true;
+                }
+            }
+            if changed && !v.same_packing {
+                packing.push_str(&format!("-{}", v.name));
+            }
+            let mut text = e
+                .apply(base)
+                .map_err(|err| format!("variant `{}`: {err}", v.name))?;
             text.insert_str(
                 0,
                 &format!(
@@ -322,11 +391,25 @@ fn prepare(text: &str, name: &str, out: &Path, threads: usize) -> Result<(), Str
     let stats = talus_core::driver::run(&mut prep.sim, &mut [], &prep.plan, dir, |_, _| Ok(()))
         .map_err(|e| e.to_string())?;
     talus_scenario::checkpoint::write(out, &prep.sim.snapshot())?;
+    // The packing's fabric, in the frame of the slope it lies on, so that pours can be compared.
+    let s = &loaded.scenario;
+    let slope_deg = s.slope_deg.unwrap_or(0.0) - s.tilt.as_ref().map_or(0.0, |t| t.degrees);
+    let f = crate::fabric::measure(
+        out,
+        &talus_report::fabric::FabricOptions {
+            slope_deg,
+            ..Default::default()
+        },
+        None,
+    )?;
     eprintln!(
-        "talus sweep: prepared {name} in {:.1} s ({} steps, {}at rest)",
+        "talus sweep: prepared {name} in {:.1} s ({} steps, {}at rest): coordination {:.2}, \
+         solid fraction {:.3}",
         stats.wall_s,
         stats.steps,
-        if stats.at_rest { "" } else { "not " }
+        if stats.at_rest { "" } else { "not " },
+        f.coordination,
+        f.core_solid_fraction
     );
     Ok(())
 }
@@ -335,6 +418,12 @@ fn prepare(text: &str, name: &str, out: &Path, threads: usize) -> Result<(), Str
 pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     let (file, base) = load(path)?;
     let runs = plan(&file, &base)?;
+    // Every generated scenario is checked as `talus check` would, before anything runs.
+    for r in &runs {
+        talus_scenario::parse(&r.text, Path::new(&r.name))
+            .and_then(|l| l.build().map(|_| ()))
+            .map_err(|e| format!("variant `{}`: {e}", r.variant))?;
+    }
     if let Some(dir) = &opts.emit {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut list = String::new();
@@ -429,337 +518,4 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     }
     compare(&file, &runs, &out)?;
     Ok(out)
-}
-
-/// A measurement of one run by column name.
-type Metric = dyn Fn(&RunRow, &str) -> f64;
-
-/// What the comparison reads of one run folder.
-#[derive(Clone, Debug)]
-pub struct RunRow {
-    /// The run's variant.
-    pub variant: String,
-    /// Its seed, if swept.
-    pub seed: Option<u64>,
-    /// Steps run.
-    pub steps: u64,
-    /// Simulated time (s).
-    pub simulated_s: f64,
-    /// Wall-clock time of the run (s).
-    pub wall_s: f64,
-    /// Whether the mass came to rest.
-    pub at_rest: bool,
-    /// Energy balance error (fraction of the energy released).
-    pub balance_error: Option<f64>,
-    /// Dissipated energy per material pair and mechanism (J): (`a-b normal`, J)...
-    pub dissipation: Vec<(String, f64)>,
-    /// Deposit metrics of `talus-report` (`L_cm`...), or why there are none.
-    pub deposit: Result<Vec<(String, f64)>, String>,
-}
-
-/// The deposit columns, in the order of Table 2.
-pub const DEPOSIT_KEYS: [&str; 7] = [
-    "L_cm",
-    "R_cm",
-    "W_cm",
-    "H_cm",
-    "X_CM_cm",
-    "phi_cm_deg",
-    "phi_ap_deg",
-];
-
-fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
-    let text = std::fs::read_to_string(dir.join("summary.json"))
-        .map_err(|e| format!("{}: {e}", dir.display()))?;
-    let s: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}/summary.json: {e}", dir.display()))?;
-    let mut dissipation = Vec::new();
-    for d in s["final_budget"]["dissipation"]
-        .as_array()
-        .into_iter()
-        .flatten()
-    {
-        let pair = format!(
-            "{}-{}",
-            d["materials"][0].as_str().unwrap_or("?"),
-            d["materials"][1].as_str().unwrap_or("?")
-        );
-        for mech in ["normal", "friction"] {
-            dissipation.push((
-                format!("{pair} {mech}"),
-                d[mech].as_f64().unwrap_or(f64::NAN),
-            ));
-        }
-    }
-    let deposit = if dir.join("frames").is_dir() {
-        talus_report::report(dir).map(|rep| {
-            let d = &rep.deposit;
-            DEPOSIT_KEYS
-                .iter()
-                .zip([
-                    d.l_cm,
-                    d.r_cm,
-                    d.w_cm,
-                    d.h_cm,
-                    d.x_cm_cm,
-                    d.phi_cm_deg,
-                    d.phi_ap_deg,
-                ])
-                .map(|(k, v)| (k.to_string(), v))
-                .collect()
-        })
-    } else {
-        Err("no frames/ in the run folder (add the `frames` observer to the base)".into())
-    };
-    Ok(RunRow {
-        variant: r.variant.clone(),
-        seed: r.seed,
-        steps: s["steps"].as_u64().unwrap_or(0),
-        simulated_s: s["simulated_s"].as_f64().unwrap_or(f64::NAN),
-        wall_s: s["wall_s"].as_f64().unwrap_or(f64::NAN),
-        at_rest: s["at_rest"].as_bool().unwrap_or(false),
-        balance_error: s["energy_balance_error"].as_f64(),
-        dissipation,
-        deposit,
-    })
-}
-
-/// Mean and sample standard deviation (0 for one value) of the finite values.
-pub fn mean_spread(v: &[f64]) -> (f64, f64, usize) {
-    let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    let n = f.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN, 0);
-    }
-    let m = f.iter().sum::<f64>() / n as f64;
-    let s = if n > 1 {
-        (f.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-    } else {
-        0.0
-    };
-    (m, s, n)
-}
-
-fn fmt(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.4}")
-    } else {
-        String::new()
-    }
-}
-
-/// Writes `comparison.csv`, `comparison.md` and the plots into `out`.
-pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), String> {
-    let rows: Vec<RunRow> = runs
-        .iter()
-        .map(|r| read_row(r, &out.join(&r.name)))
-        .collect::<Result<_, _>>()?;
-    let mechs: Vec<String> = rows[0].dissipation.iter().map(|(k, _)| k.clone()).collect();
-    let share = |row: &RunRow, k: &str| -> f64 {
-        let total: f64 = row.dissipation.iter().map(|(_, v)| v).sum();
-        let v = row
-            .dissipation
-            .iter()
-            .find(|(m, _)| m == k)
-            .map_or(f64::NAN, |(_, v)| *v);
-        100.0 * v / total
-    };
-    let dep = |row: &RunRow, k: &str| -> f64 {
-        row.deposit
-            .as_ref()
-            .ok()
-            .and_then(|d| d.iter().find(|(m, _)| m == k))
-            .map_or(f64::NAN, |(_, v)| *v)
-    };
-
-    let mut csv = String::from(
-        "run,variant,seed,steps,simulated_s,wall_s,at_rest,energy_balance_error,dissipated_J",
-    );
-    for m in &mechs {
-        let _ = write!(csv, ",share_{}_percent", m.replace(' ', "_"));
-    }
-    for k in DEPOSIT_KEYS {
-        let _ = write!(csv, ",{k}");
-    }
-    csv.push('\n');
-    for (r, row) in runs.iter().zip(&rows) {
-        let total: f64 = row.dissipation.iter().map(|(_, v)| v).sum();
-        let _ = write!(
-            csv,
-            "{},{},{},{},{},{},{},{},{:.6e}",
-            r.name,
-            row.variant,
-            row.seed.map_or(String::new(), |s| s.to_string()),
-            row.steps,
-            row.simulated_s,
-            fmt(row.wall_s),
-            row.at_rest,
-            row.balance_error
-                .map_or(String::new(), |e| format!("{e:.3e}")),
-            total
-        );
-        for m in &mechs {
-            let _ = write!(csv, ",{}", fmt(share(row, m)));
-        }
-        for k in DEPOSIT_KEYS {
-            let _ = write!(csv, ",{}", fmt(dep(row, k)));
-        }
-        csv.push('\n');
-    }
-    write_atomic(&out.join("comparison.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
-
-    // Per variant: mean and spread over its seeds.
-    let variants: Vec<&str> = file.variants.iter().map(|v| v.name.as_str()).collect();
-    let of = |v: &str| -> Vec<&RunRow> { rows.iter().filter(|r| r.variant == v).collect() };
-    let mut md = format!(
-        "# Sweep `{}`\n\nBase scenario `{}`; {} runs. Mean +- sample standard deviation over the \
-         seeds of each variant (n runs). Dissipation shares in % of the energy dissipated by the \
-         end of the run; deposit metrics of `talus-report` (Table 2 of the paper).\n\n",
-        file.name,
-        file.base,
-        runs.len()
-    );
-    let cols: Vec<String> = ["n".to_string(), "dissipated (J)".to_string()]
-        .into_iter()
-        .chain(mechs.iter().map(|m| format!("{m} (%)")))
-        .chain(DEPOSIT_KEYS.iter().map(|k| k.to_string()))
-        .collect();
-    let _ = writeln!(md, "| variant | {} |", cols.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---|".repeat(cols.len()));
-    let cell = |v: Vec<f64>| {
-        let (m, s, n) = mean_spread(&v);
-        if n == 0 {
-            "-".to_string()
-        } else if n == 1 {
-            format!("{m:.3}")
-        } else {
-            format!("{m:.3} +- {s:.3}")
-        }
-    };
-    let mut notes = Vec::new();
-    for v in &variants {
-        let n = of(v).len();
-        let mut line = format!(
-            "| {v} | {n} | {}",
-            cell(
-                of(v)
-                    .into_iter()
-                    .map(|r| r.dissipation.iter().map(|(_, x)| x).sum())
-                    .collect()
-            )
-        );
-        for m in &mechs {
-            line += &format!(
-                " | {}",
-                cell(of(v).into_iter().map(|r| share(r, m)).collect())
-            );
-        }
-        for k in DEPOSIT_KEYS {
-            line += &format!(
-                " | {}",
-                cell(of(v).into_iter().map(|r| dep(r, k)).collect())
-            );
-        }
-        let _ = writeln!(md, "{line} |");
-    }
-    for (r, row) in runs.iter().zip(&rows) {
-        if let Err(e) = &row.deposit {
-            notes.push(format!("- `{}`: no deposit metrics: {e}", r.name));
-        }
-        if !row.at_rest {
-            notes.push(format!(
-                "- `{}`: not at rest at the end ({} s simulated): the deposit is provisional",
-                r.name, row.simulated_s
-            ));
-        }
-    }
-    if !notes.is_empty() {
-        md += &format!("\n## Notes\n\n{}\n", notes.join("\n"));
-    }
-    md += "\n## Figures\n\n![deposit](comparison-deposit.png)\n![angles](comparison-angles.png)\n\
-           ![dissipation](comparison-dissipation.png)\n![spread](comparison-spread.png)\n";
-    write_atomic(&out.join("comparison.md"), md.as_bytes()).map_err(|e| e.to_string())?;
-
-    // Plots: means as bars, every run as points.
-    let cats: Vec<String> = variants.iter().map(|v| v.to_string()).collect();
-    let groups = |keys: &[&str], f: &dyn Fn(&RunRow, &str) -> f64| -> Vec<(String, Vec<f64>)> {
-        keys.iter()
-            .map(|k| {
-                (
-                    k.to_string(),
-                    variants
-                        .iter()
-                        .map(|v| {
-                            mean_spread(&of(v).into_iter().map(|r| f(r, k)).collect::<Vec<_>>()).0
-                        })
-                        .collect(),
-                )
-            })
-            .collect()
-    };
-    let io = |e: std::io::Error| e.to_string();
-    let any_deposit = rows.iter().any(|r| r.deposit.is_ok());
-    if any_deposit {
-        talus_plot::bars(
-            &out.join("comparison-deposit.png"),
-            &talus_plot::Axes::new("Deposit, mean over seeds", "Variant", "Length (cm)"),
-            &cats,
-            &groups(&DEPOSIT_KEYS[..5], &dep),
-        )
-        .map_err(io)?;
-        talus_plot::bars(
-            &out.join("comparison-angles.png"),
-            &talus_plot::Axes::new("Deposit angles, mean over seeds", "Variant", "Angle (deg)"),
-            &cats,
-            &groups(&DEPOSIT_KEYS[5..], &dep),
-        )
-        .map_err(io)?;
-    }
-    let mech_refs: Vec<&str> = mechs.iter().map(|s| s.as_str()).collect();
-    talus_plot::bars(
-        &out.join("comparison-dissipation.png"),
-        &talus_plot::Axes::new(
-            "Dissipation shares, mean over seeds",
-            "Variant",
-            "Share of the dissipation (%)",
-        ),
-        &cats,
-        &groups(&mech_refs, &share),
-    )
-    .map_err(io)?;
-    // Spread: every run's value, at x = variant index (+ a small offset per seed).
-    let (keys, f, label): (Vec<&str>, &Metric, &str) = if any_deposit {
-        (DEPOSIT_KEYS[..5].to_vec(), &dep, "Length (cm)")
-    } else {
-        (mech_refs.clone(), &share, "Share of the dissipation (%)")
-    };
-    let series: Vec<talus_plot::Series> = keys
-        .iter()
-        .map(|k| {
-            let pts = variants
-                .iter()
-                .enumerate()
-                .flat_map(|(i, v)| {
-                    let n = of(v).len().max(1) as f64;
-                    of(v)
-                        .into_iter()
-                        .enumerate()
-                        .map(move |(j, r)| (i as f64 + 0.25 * (j as f64 / n - 0.5), f(r, k)))
-                        .collect::<Vec<_>>()
-                })
-                .collect();
-            talus_plot::Series::new(*k, pts, talus_plot::Style::Points)
-        })
-        .collect();
-    talus_plot::lines(
-        &out.join("comparison-spread.png"),
-        &talus_plot::Axes::new(
-            format!("Every run (variants: {})", variants.join(", ")),
-            "Variant index (points of one variant: its seeds)",
-            label,
-        ),
-        &series,
-    )
-    .map_err(io)?;
-    Ok(())
 }
