@@ -7,10 +7,11 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use talus_core::driver::{run as drive, run_started, Progress, RunPlan, RunStats};
+use talus_core::driver::{run_checked, Progress, RunPlan, RunStats};
 use talus_core::observer::Observer;
 use talus_core::output::write_atomic;
 use talus_core::snapshot::RunRecord;
+use talus_core::watchdog::{Action, Trip, Watchdog, WatchdogSettings};
 use talus_core::{Real, Simulation, SimulationError};
 use talus_scenario::checkpoint;
 
@@ -51,6 +52,8 @@ struct Summary {
     phase_s: [f64; 4],
     /// Candidate and active sub-contacts at the end.
     subcontacts: (usize, usize),
+    /// Wall-clock seconds the watchdog's checks took (docs/robustness.md).
+    watchdog_s: f64,
     /// Largest |potential + kinetic + stored + dissipated - initial| over the samples, as a
     /// fraction of the initial potential energy relative to the lowest point reached (J/J).
     energy_balance_error: Option<f64>,
@@ -92,7 +95,8 @@ fn drive_with_bar(
     label: &str,
     checkpoint_every: Option<Real>,
     resumed: Option<RunRecord>,
-) -> Result<(RunStats, f64, f64), SimulationError> {
+    watchdog: &WatchdogSettings,
+) -> Result<(RunStats, f64, f64, f64), SimulationError> {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -114,6 +118,30 @@ fn drive_with_bar(
     });
     let start_total = record.initial_total;
     let (mut worst, mut drop): (f64, f64) = (record.worst_balance, record.energy_drop);
+    let released = std::cell::Cell::new(drop);
+    let mut dog = Watchdog::new(watchdog.clone(), sim);
+    if let Err(t) = dog.check_start(sim) {
+        if dog.report(&t) {
+            trip(&t, &dog, sim, out_dir, true)?;
+        }
+    }
+    let dog = std::cell::RefCell::new(dog);
+    let watch_s = std::cell::Cell::new(0.0);
+    let check = |sim: &mut Simulation| {
+        let t0 = std::time::Instant::now();
+        let _timed = Timed(&watch_s, t0);
+        let b = sim.budget();
+        let error = (b.total() - start_total).abs();
+        let r = released
+            .get()
+            .max(record.initial_potential - b.potential)
+            .max(b.dissipated());
+        let mut dog = dog.borrow_mut();
+        match dog.check_sample(sim, (error, r)) {
+            Err(t) if dog.report(&t) => trip(&t, &dog, sim, out_dir, false),
+            _ => Ok(()),
+        }
+    };
     let mut next_checkpoint = checkpoint_every.map(|c| sim.time() + c);
     let start_time = record.start_time;
     // Without a terminal (a batch job's log) the bar is invisible: a line a minute instead.
@@ -125,6 +153,7 @@ fn drive_with_bar(
         drop = drop
             .max(record.initial_potential - b.potential)
             .max(b.dissipated());
+        released.set(drop);
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
                 let mut snap = sim.snapshot();
@@ -157,14 +186,60 @@ fn drive_with_bar(
         bar.set_message(status);
         Ok(())
     };
-    let result = if resumed.is_some() {
-        run_started(sim, observers, plan, on_sample)
-    } else {
-        drive(sim, observers, plan, out_dir, on_sample)
-    };
+    if resumed.is_none() {
+        for o in observers.iter_mut() {
+            o.start(sim, out_dir)
+                .map_err(|e| SimulationError::Output(e.to_string()))?;
+        }
+    }
+    let result = run_checked(sim, observers, plan, check, on_sample);
     bar.finish_and_clear();
     let stats = result?;
-    Ok((stats, worst, drop))
+    Ok((stats, worst, drop, watch_s.get()))
+}
+
+/// Adds the time since its start to a total when dropped.
+struct Timed<'a>(&'a std::cell::Cell<f64>, std::time::Instant);
+
+impl Drop for Timed<'_> {
+    fn drop(&mut self) {
+        self.0.set(self.0.get() + self.1.elapsed().as_secs_f64());
+    }
+}
+
+/// Reports a failed watchdog check: a warning, or (stopping) the error with a checkpoint of
+/// the state at the trip where it is finite (`watchdog.json`).
+fn trip(
+    t: &Trip,
+    dog: &Watchdog,
+    sim: &mut Simulation,
+    out_dir: &Path,
+    at_start: bool,
+) -> Result<(), SimulationError> {
+    if dog.action() == Action::Warn {
+        eprintln!("talus: warning: {t} (the scenario's watchdog warns only)");
+        return Ok(());
+    }
+    let kept = if at_start {
+        " (refused before the first step; nothing was run)".to_string()
+    } else if t.finite {
+        let path = out_dir.join("watchdog.json");
+        match checkpoint::write(&path, &sim.snapshot()) {
+            Ok(()) => format!("; the state at the trip is in {}", path.display()),
+            Err(e) => format!("; its state could not be written: {e}"),
+        }
+    } else {
+        let last = out_dir.join("checkpoint.json");
+        if last.exists() {
+            format!(
+                "; the last good state is the periodic checkpoint {}",
+                last.display()
+            )
+        } else {
+            "; no checkpoint of a good state (set `checkpoint_interval` to keep one)".into()
+        }
+    };
+    Err(SimulationError::Watchdog(format!("{t}{kept}")))
 }
 
 pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
@@ -185,7 +260,36 @@ pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     };
     match run_in(&loaded, &out_dir, opts) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => fail(&e),
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+/// Why a run failed, with its exit code: 2 for bad input, 3 for a run the watchdog stopped.
+struct Failure {
+    message: String,
+    code: u8,
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Failure { message, code: 2 }
+    }
+}
+
+/// The exit code of `talus run` when the watchdog stopped the run.
+pub const WATCHDOG_EXIT: u8 = 3;
+
+fn failure(e: SimulationError) -> Failure {
+    let code = match e {
+        SimulationError::Watchdog(_) => WATCHDOG_EXIT,
+        _ => 2,
+    };
+    Failure {
+        message: e.to_string(),
+        code,
     }
 }
 
@@ -193,7 +297,7 @@ fn run_in(
     loaded: &talus_scenario::Loaded,
     out_dir: &Path,
     opts: &RunOptions,
-) -> Result<(), String> {
+) -> Result<(), Failure> {
     let s = &loaded.scenario;
     let mut built = loaded.build().map_err(|e| e.to_string())?;
     built
@@ -250,7 +354,8 @@ fn run_in(
                     snap.time,
                     r.start_time,
                     s.duration
-                ));
+                )
+                .into());
             }
         }
         let own_folder = from
@@ -272,7 +377,8 @@ fn run_in(
                             def.name,
                             out_dir.display(),
                             snap.time
-                        ));
+                        )
+                        .into());
                     }
                 }
                 resumed = Some(r);
@@ -302,7 +408,7 @@ fn run_in(
             prep.sim
                 .set_threads(opts.threads)
                 .map_err(|e| e.to_string())?;
-            let (stats, _, _) = drive_with_bar(
+            let (stats, _, _, _) = drive_with_bar(
                 &mut prep.sim,
                 &mut [],
                 &prep.plan,
@@ -311,8 +417,9 @@ fn run_in(
                 "preparing",
                 None,
                 None,
+                &prep.watchdog,
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(failure)?;
             preparation_wall_s = stats.wall_s;
             let snap = prep.sim.snapshot();
             checkpoint::write(&prepared, &snap)?;
@@ -344,7 +451,7 @@ fn run_in(
     }
 
     talus_core::heap::release_free_heap(); // what the loading or the pour freed
-    let (stats, worst, drop) = drive_with_bar(
+    let (stats, worst, drop, watchdog_s) = drive_with_bar(
         &mut built.sim,
         &mut built.observers,
         &built.plan,
@@ -353,8 +460,9 @@ fn run_in(
         "running",
         s.checkpoint_interval,
         resumed,
+        &built.watchdog,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(failure)?;
     let (slope_deg, top_point_m) = loaded.report_geometry();
     let summary = Summary {
         scenario: s.name.clone(),
@@ -374,6 +482,7 @@ fn run_in(
             [t.rebuild, t.contacts, t.integration, t.observers].map(|d| d.as_secs_f64())
         },
         subcontacts: built.sim.subcontact_counts(),
+        watchdog_s,
         energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
         packing,

@@ -66,6 +66,18 @@ pub fn run_started(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
+    on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+) -> Result<RunStats, SimulationError> {
+    run_checked(sim, observers, plan, |_| Ok(()), on_sample)
+}
+
+/// [`run_started`] with `check` called at every output time before the observers sample: an
+/// error there (the watchdog's) stops the run before anything of that state is written.
+pub fn run_checked(
+    sim: &mut Simulation,
+    observers: &mut [Box<dyn Observer>],
+    plan: &RunPlan,
+    mut check: impl FnMut(&mut Simulation) -> Result<(), SimulationError>,
     mut on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     let dt = sim.settings().dt;
@@ -79,6 +91,7 @@ pub fn run_started(
         let n = per_sample.min(total - done);
         sim.advance(n, observers);
         done += n;
+        check(sim)?;
         for o in observers.iter_mut() {
             o.sample(sim).map_err(out)?;
         }

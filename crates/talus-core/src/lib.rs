@@ -19,6 +19,7 @@ pub mod simulation;
 pub mod snapcheck;
 pub mod snapshot;
 mod verlet;
+pub mod watchdog;
 
 pub use components::*;
 pub use energy::{EnergyBudget, EnergyLedger};

@@ -61,6 +61,8 @@ pub enum SimulationError {
     BadSetting(String),
     /// An observer failed to write its output.
     Output(String),
+    /// The watchdog stopped the run (see [`crate::watchdog`]).
+    Watchdog(String),
 }
 
 impl std::fmt::Display for SimulationError {
@@ -73,6 +75,7 @@ impl std::fmt::Display for SimulationError {
             ),
             SimulationError::BadSetting(s) => write!(f, "{s}"),
             SimulationError::Output(s) => write!(f, "output failed: {s}"),
+            SimulationError::Watchdog(s) => write!(f, "{s}"),
         }
     }
 }
@@ -414,6 +417,22 @@ impl Simulation {
     /// Entity of the body with dense index `i` (as in observer views), after a synchronisation.
     pub fn entity_of(&self, i: u32) -> Entity {
         self.solver.order[i as usize]
+    }
+
+    /// Every body and support in the solver's order (their dense indices, as in checkpoints),
+    /// those spawned since the last step last, in spawn order, as the next step lays them out.
+    pub fn dense_order(&self) -> Vec<Entity> {
+        let s = &self.solver;
+        let alive = |e: &Entity| self.world.contains(*e);
+        let mut order: Vec<Entity> = s.order.iter().copied().filter(alive).collect();
+        let known: std::collections::HashSet<Entity> = order.iter().copied().collect();
+        order.extend(
+            s.spawned
+                .iter()
+                .copied()
+                .filter(|e| alive(e) && !known.contains(e)),
+        );
+        order
     }
 
     /// Number of Verlet-list rebuilds so far.

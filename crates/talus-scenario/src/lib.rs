@@ -120,6 +120,8 @@ pub struct Built {
     pub plan: RunPlan,
     /// Critical time step (s), if there is a free body and a law.
     pub critical_dt: Option<Real>,
+    /// The watchdog's settings.
+    pub watchdog: talus_core::watchdog::WatchdogSettings,
 }
 
 impl Loaded {
@@ -162,6 +164,49 @@ impl Loaded {
         }
         let r = Rotation::from_axis_angle(&Vector::z_axis(), t.degrees.to_radians());
         Ok(Some((r, Vector::new(t.hinge[0], t.hinge[1], 0.0))))
+    }
+
+    /// The watchdog's settings, checked: the scenario's, or the defaults.
+    fn watchdog(&self) -> Result<talus_core::watchdog::WatchdogSettings, ScenarioError> {
+        use talus_core::watchdog::{Action, WatchdogSettings};
+        let mut w = WatchdogSettings::default();
+        let Some(d) = &self.scenario.watchdog else {
+            return Ok(w);
+        };
+        w.action = match d.action {
+            WatchdogAction::Stop => Action::Stop,
+            WatchdogAction::Warn => Action::Warn,
+        };
+        for (field, value, slot) in [
+            (
+                "overlap_fraction",
+                d.overlap_fraction,
+                &mut w.overlap_fraction,
+            ),
+            ("energy_error", d.energy_error, &mut w.energy_error),
+        ] {
+            if let Some(x) = value {
+                if !(x > 0.0 && x.is_finite()) {
+                    return Err(self.err(
+                        format!("watchdog.{field}"),
+                        &["watchdog", field],
+                        format!("must be a positive fraction, got {x}"),
+                    ));
+                }
+                *slot = x;
+            }
+        }
+        if let Some((lo, hi)) = d.domain {
+            if !(0..3).all(|k| lo[k].is_finite() && hi[k].is_finite() && lo[k] < hi[k]) {
+                return Err(self.err(
+                    "watchdog.domain".into(),
+                    &["watchdog", "domain"],
+                    format!("must be (min corner, max corner) with min < max, finite (m), got {lo:?} to {hi:?}"),
+                ));
+            }
+            w.domain = Some((v3(lo), v3(hi)));
+        }
+        Ok(w)
     }
 
     /// Gravity (m/s^2) the packing settles under: the preparation's own, turned with the tilt,
@@ -664,11 +709,13 @@ impl Loaded {
             output_interval: s.output_interval,
             rest_threshold: rest.as_ref().map(|r| (r.kinetic_energy, r.after_s)),
         };
+        let watchdog = self.watchdog()?;
         Ok(Built {
             sim,
             observers,
             plan,
             critical_dt,
+            watchdog,
         })
     }
 }

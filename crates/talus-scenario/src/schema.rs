@@ -68,6 +68,9 @@ pub struct Scenario {
     /// Write `checkpoint.json` in the run folder every this much simulated time (s).
     #[serde(default)]
     pub checkpoint_interval: Option<f64>,
+    /// The run's watchdog (docs/robustness.md); its defaults without this section.
+    #[serde(default)]
+    pub watchdog: Option<WatchdogDef>,
     /// The assumptions the scenario makes where its reference is silent, one sentence each;
     /// copied into the run folder's `assumptions.md` and the report.
     #[serde(default)]
@@ -120,6 +123,36 @@ pub struct Tilt {
     /// Supports that stay as they are (the horizontal board).
     #[serde(default)]
     pub fixed: Vec<String>,
+}
+
+/// The watchdog's settings; every field has a default (docs/robustness.md).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WatchdogDef {
+    /// `Stop` (default): a failed check stops the run with its diagnostic; `Warn`: it is
+    /// printed once and the run goes on.
+    #[serde(default)]
+    pub action: WatchdogAction,
+    /// Largest overlap of two bodies as a fraction of their sweeping radius (default 1).
+    #[serde(default)]
+    pub overlap_fraction: Option<f64>,
+    /// Largest energy balance error as a fraction of the energy released (default 0.1).
+    #[serde(default)]
+    pub energy_error: Option<f64>,
+    /// The box `(min corner, max corner)` (m) free bodies must stay in (default: the box of
+    /// the bodies and supports at the start widened by ten times its diagonal, at least 10 m).
+    #[serde(default)]
+    pub domain: Option<(Vec3, Vec3)>,
+}
+
+/// What a failed watchdog check does.
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+pub enum WatchdogAction {
+    /// Stop the run.
+    #[default]
+    Stop,
+    /// Warn once per check and go on.
+    Warn,
 }
 
 /// When a run counts as finished before its duration: the mass is at rest.

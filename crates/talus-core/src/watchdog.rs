@@ -1,0 +1,403 @@
+//! The watchdog: checks that a run is still physical, before its first step and at every
+//! output time, and says which bodies went wrong and when.
+//!
+//! It watches what precedes or marks a blow-up: a number of the state that is not finite, a
+//! free body moving more than the level-1 Verlet margin in one step (the lists can then miss
+//! its contacts: it passes through a board), two bodies overlapping by more than a fraction of
+//! their sweeping radius (the cores interpenetrate: the contact geometry no longer holds), a free
+//! body leaving the domain, and the energy balance error growing beyond a fraction of the
+//! energy released. The checks read the world as synchronised at output times (one pass over
+//! the bodies and the sub-contact mirrors per output, nothing in the step), so they cost
+//! nothing measurable and leave the results bit-identical.
+
+use crate::components::*;
+use crate::simulation::Simulation;
+use crate::{Real, Vector};
+use talus_geometry::posed::PosedBuffers;
+
+/// What to do when a check fails.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Action {
+    /// Stop the run with the diagnostic (the default).
+    #[default]
+    Stop,
+    /// Print the diagnostic (once per check) and go on.
+    Warn,
+}
+
+/// The watchdog's thresholds (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WatchdogSettings {
+    /// What a failed check does.
+    pub action: Action,
+    /// Largest overlap of two bodies, as a fraction of the smaller non-zero sweeping radius of
+    /// the two (dimensionless).
+    pub overlap_fraction: Real,
+    /// Largest |balance error| as a fraction of the energy released (J/J).
+    pub energy_error: Real,
+    /// Box (m) free bodies must stay in; `None`: the box of the bodies and supports at the
+    /// start, widened on every side by ten times its diagonal and at least 10 m.
+    pub domain: Option<(Vector, Vector)>,
+}
+
+impl Default for WatchdogSettings {
+    fn default() -> Self {
+        WatchdogSettings {
+            action: Action::Stop,
+            overlap_fraction: 1.0,
+            energy_error: 0.1,
+            domain: None,
+        }
+    }
+}
+
+/// A failed check: which, when, and what was found (bodies by their index in the solver's
+/// order, as in checkpoints).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trip {
+    /// Short name of the check (`non-finite`, `step`, `overlap`, `domain`, `energy`).
+    pub check: &'static str,
+    /// Simulated time (s).
+    pub time: Real,
+    /// The diagnostic.
+    pub message: String,
+    /// Whether the state is still finite (a checkpoint of it can be written and read back).
+    pub finite: bool,
+}
+
+impl std::fmt::Display for Trip {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "watchdog ({}) at t = {} s: {}",
+            self.check, self.time, self.message
+        )
+    }
+}
+
+/// A watchdog for one run.
+#[derive(Clone, Debug)]
+pub struct Watchdog {
+    settings: WatchdogSettings,
+    domain: (Vector, Vector),
+    /// Checks that already warned (each warns once).
+    warned: Vec<&'static str>,
+}
+
+fn finite(v: &Vector) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Dense index of each entity, in the solver's order.
+fn index_of(sim: &Simulation) -> std::collections::HashMap<hecs::Entity, usize> {
+    sim.dense_order()
+        .into_iter()
+        .enumerate()
+        .map(|(i, e)| (e, i))
+        .collect()
+}
+
+impl Watchdog {
+    /// A watchdog for the run about to start from the state of `sim`.
+    pub fn new(settings: WatchdogSettings, sim: &Simulation) -> Self {
+        let domain = settings.domain.unwrap_or_else(|| {
+            let (mut lo, mut hi) = (Vector::repeat(Real::MAX), Vector::repeat(Real::MIN));
+            for (pose, shape) in sim.world().query::<(&Pose, &ShapeRef)>().iter() {
+                let r = sim.shape(*shape).bounding_radius();
+                lo = lo.inf(&(pose.position - Vector::repeat(r)));
+                hi = hi.sup(&(pose.position + Vector::repeat(r)));
+            }
+            let pad = (10.0 * (hi - lo).norm()).max(10.0);
+            (lo - Vector::repeat(pad), hi + Vector::repeat(pad))
+        });
+        Watchdog {
+            settings,
+            domain,
+            warned: Vec::new(),
+        }
+    }
+
+    /// The domain free bodies must stay in (m).
+    pub fn domain(&self) -> (Vector, Vector) {
+        self.domain
+    }
+
+    /// What a failed check does.
+    pub fn action(&self) -> Action {
+        self.settings.action
+    }
+
+    /// Whether a trip of this check should be reported now: always when stopping, once when
+    /// warning.
+    pub fn report(&mut self, trip: &Trip) -> bool {
+        if self.settings.action == Action::Stop {
+            return true;
+        }
+        if self.warned.contains(&trip.check) {
+            return false;
+        }
+        self.warned.push(trip.check);
+        true
+    }
+
+    /// The checks before the first step: the state finite and in the domain, no body faster
+    /// than the Verlet margin per step, and no two bodies overlapping beyond the fraction
+    /// (tested on every pair whose bounding spheres meet).
+    pub fn check_start(&self, sim: &Simulation) -> Result<(), Trip> {
+        self.check_bodies(sim)?;
+        self.check_start_overlaps(sim)
+    }
+
+    /// The checks at an output time; `balance` is the largest |balance error| so far and the
+    /// energy released so far (J).
+    pub fn check_sample(&self, sim: &Simulation, balance: (Real, Real)) -> Result<(), Trip> {
+        self.check_bodies(sim)?;
+        self.check_contacts(sim)?;
+        let (error, released) = balance;
+        if !error.is_finite() || (released > 0.0 && error > self.settings.energy_error * released) {
+            return Err(Trip {
+                check: "energy",
+                time: sim.time(),
+                message: format!(
+                    "the energy balance error {error:.3e} J is {:.1} % of the {released:.3e} J \
+                     released, above the threshold of {} %",
+                    100.0 * error / released,
+                    100.0 * self.settings.energy_error
+                ),
+                finite: true,
+            });
+        }
+        Ok(())
+    }
+
+    fn check_bodies(&self, sim: &Simulation) -> Result<(), Trip> {
+        let dt = sim.settings().dt;
+        let margin = sim.settings().pair_margin;
+        let (lo, hi) = self.domain;
+        let time = sim.time();
+        let mut fast: Option<(hecs::Entity, Real)> = None;
+        let index = |e: hecs::Entity| index_of(sim).get(&e).copied().unwrap_or(usize::MAX);
+        let world = sim.world();
+        for (e, pose, vel, support) in world
+            .query::<(hecs::Entity, &Pose, &Velocity, Option<&Support>)>()
+            .iter()
+        {
+            let q = pose.orientation.quaternion();
+            if !(finite(&pose.position)
+                && finite(&vel.linear)
+                && finite(&vel.angular)
+                && q.coords.iter().all(|x| x.is_finite()))
+            {
+                return Err(Trip {
+                    check: "non-finite",
+                    time,
+                    message: format!(
+                        "body {} has a state that is not finite (position {:?}, velocity {:?}, \
+                         angular velocity {:?})",
+                        index(e),
+                        pose.position.as_slice(),
+                        vel.linear.as_slice(),
+                        vel.angular.as_slice()
+                    ),
+                    finite: false,
+                });
+            }
+            if support.is_some() {
+                continue;
+            }
+            let p = pose.position;
+            if (0..3).any(|k| p[k] < lo[k] || p[k] > hi[k]) {
+                return Err(Trip {
+                    check: "domain",
+                    time,
+                    message: format!(
+                        "body {} at {:?} m left the domain {:?} to {:?} m",
+                        index(e),
+                        p.as_slice(),
+                        lo.as_slice(),
+                        hi.as_slice()
+                    ),
+                    finite: true,
+                });
+            }
+            let step = vel.linear.norm() * dt;
+            if step > margin && fast.is_none_or(|(_, s)| step > s) {
+                fast = Some((e, step));
+            }
+        }
+        if let Some((e, step)) = fast {
+            let i = index(e);
+            return Err(Trip {
+                check: "step",
+                time,
+                message: format!(
+                    "body {i} moves {step:.3e} m per step ({:.3e} m/s), more than the Verlet \
+                     margin of {margin:e} m: its contacts would be missed",
+                    step / dt
+                ),
+                finite: true,
+            });
+        }
+        Ok(())
+    }
+
+    /// The smallest non-zero sweeping radius of two bodies' shapes (m).
+    fn radius(sim: &Simulation, a: hecs::Entity, b: hecs::Entity) -> Real {
+        let r = |e| {
+            sim.world()
+                .get::<&ShapeRef>(e)
+                .map_or(0.0, |s| sim.shape(*s).radius())
+        };
+        let (ra, rb) = (r(a), r(b));
+        match (ra > 0.0, rb > 0.0) {
+            (true, true) => ra.min(rb),
+            _ => ra.max(rb),
+        }
+    }
+
+    fn overlap_trip(&self, sim: &Simulation, pair: (usize, usize), overlap: Real, r: Real) -> Trip {
+        Trip {
+            check: "overlap",
+            time: sim.time(),
+            message: format!(
+                "bodies {} and {} overlap by {overlap:.3e} m, more than {} of their sweeping \
+                 radius {r:e} m: their cores interpenetrate",
+                pair.0, pair.1, self.settings.overlap_fraction
+            ),
+            finite: true,
+        }
+    }
+
+    fn check_contacts(&self, sim: &Simulation) -> Result<(), Trip> {
+        let world = sim.world();
+        let mut worst: Option<(hecs::Entity, hecs::Entity, Real, Real)> = None;
+        for c in world.query::<&SubContact>().iter() {
+            if c.overlap.is_nan() || !finite(&c.normal) {
+                let index = index_of(sim);
+                return Err(Trip {
+                    check: "non-finite",
+                    time: sim.time(),
+                    message: format!(
+                        "the contact of bodies {} and {} is not finite",
+                        index.get(&c.body_i).copied().unwrap_or(usize::MAX),
+                        index.get(&c.body_j).copied().unwrap_or(usize::MAX)
+                    ),
+                    finite: false,
+                });
+            }
+            let r = Self::radius(sim, c.body_i, c.body_j);
+            let excess = c.overlap - self.settings.overlap_fraction * r;
+            if excess > 0.0
+                && worst.is_none_or(|w| excess > w.2 - self.settings.overlap_fraction * w.3)
+            {
+                worst = Some((c.body_i, c.body_j, c.overlap, r));
+            }
+        }
+        if let Some((a, b, overlap, r)) = worst {
+            let index = index_of(sim);
+            let i = |e| index.get(&e).copied().unwrap_or(usize::MAX);
+            return Err(self.overlap_trip(sim, (i(a), i(b)), overlap, r));
+        }
+        Ok(())
+    }
+
+    fn check_start_overlaps(&self, sim: &Simulation) -> Result<(), Trip> {
+        use talus_geometry::contact::{all_contacts_brute_force, point_core_distance};
+        let world = sim.world();
+        struct Item {
+            e: hecs::Entity,
+            support: bool,
+            centre: Vector,
+            reach: Real,
+            posed: PosedBuffers,
+            shape: ShapeRef,
+        }
+        let items: Vec<Item> = world
+            .query::<(hecs::Entity, &Pose, &ShapeRef, Option<&Support>)>()
+            .iter()
+            .map(|(e, pose, s, sup)| {
+                let shape = sim.shape(*s);
+                Item {
+                    e,
+                    support: sup.is_some(),
+                    centre: pose.position,
+                    reach: shape.bounding_radius(),
+                    posed: PosedBuffers::new(shape, pose.position, pose.orientation),
+                    shape: *s,
+                }
+            })
+            .collect();
+        let test = |a: &Item, b: &Item| -> Result<(), Trip> {
+            if (a.centre - b.centre).norm() > a.reach + b.reach {
+                return Ok(());
+            }
+            let (sa, sb) = (sim.shape(a.shape), sim.shape(b.shape));
+            let (pa, pb) = (a.posed.view(sa), b.posed.view(sb));
+            let found = all_contacts_brute_force(&pa, &pb);
+            let deepest = found.iter().map(|(_, g)| g.overlap).fold(0.0, Real::max);
+            // A core cut through by another (a board through a brick) has no overlapping
+            // features: the centre of a free body within the other body is the sign.
+            for (x, y, other, sother) in [(a, b, &pb, sb), (b, a, &pa, sa)] {
+                if !x.support && point_core_distance(&x.centre, other) <= sother.radius() {
+                    let index = index_of(sim);
+                    let i = |e| index.get(&e).copied().unwrap_or(usize::MAX);
+                    return Err(Trip {
+                        check: "overlap",
+                        time: sim.time(),
+                        message: format!(
+                            "the centre of body {} at {:?} m lies inside body {} at the start \
+                             (before the first step)",
+                            i(x.e),
+                            x.centre.as_slice(),
+                            i(y.e)
+                        ),
+                        finite: true,
+                    });
+                }
+            }
+            let r = Self::radius(sim, a.e, b.e);
+            if deepest > self.settings.overlap_fraction * r {
+                let index = index_of(sim);
+                let i = |e| index.get(&e).copied().unwrap_or(usize::MAX);
+                let mut t = self.overlap_trip(sim, (i(a.e), i(b.e)), deepest, r);
+                t.message += " at the start (before the first step)";
+                return Err(t);
+            }
+            Ok(())
+        };
+        // Free bodies on a grid of cells as large as the largest free body; each support
+        // against every free body.
+        let free: Vec<&Item> = items.iter().filter(|x| !x.support).collect();
+        let cell = 2.0
+            * free
+                .iter()
+                .map(|x| x.reach)
+                .fold(Real::MIN_POSITIVE, Real::max);
+        let key = |p: &Vector| -> [i64; 3] { [0, 1, 2].map(|k| (p[k] / cell).floor() as i64) };
+        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
+        for (k, x) in free.iter().enumerate() {
+            grid.entry(key(&x.centre)).or_default().push(k);
+        }
+        for (k, x) in free.iter().enumerate() {
+            let c = key(&x.centre);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else {
+                            continue;
+                        };
+                        for &m in list.iter().filter(|&&m| m > k) {
+                            test(x, free[m])?;
+                        }
+                    }
+                }
+            }
+        }
+        for s in items.iter().filter(|x| x.support) {
+            for x in &free {
+                test(x, s)?;
+            }
+        }
+        Ok(())
+    }
+}
