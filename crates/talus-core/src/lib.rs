@@ -17,7 +17,8 @@ pub mod packing;
 pub mod params;
 pub mod simulation;
 pub mod snapshot;
-mod verlet;
+mod solver;
+pub mod views;
 
 pub use components::*;
 pub use energy::{EnergyBudget, EnergyLedger};

@@ -7,62 +7,10 @@
 
 use crate::params::{ParamSpec, Params};
 use crate::simulation::Simulation;
-use crate::{Real, Vector};
+use crate::Real;
 use std::path::Path;
 
-/// One active sub-contact as seen by [`Observer::after_step`], with what it did this step.
-#[derive(Clone, Copy, Debug)]
-pub struct SubContactView {
-    /// Dense index of body `i` (see [`Simulation::entity_of`]).
-    pub body_i: u32,
-    /// Dense index of body `j`.
-    pub body_j: u32,
-    /// Material class of the pair (see [`crate::EnergyLedger::class`]).
-    pub class: usize,
-    /// Whether one of the two bodies is a support.
-    pub with_support: bool,
-    /// Contact point (m).
-    pub point: Vector,
-    /// Normal force magnitude (N).
-    pub normal_force: Real,
-    /// Energy dissipated in the normal direction during this step (J).
-    pub dissipated_normal: Real,
-    /// Energy dissipated by friction during this step (J).
-    pub dissipated_friction: Real,
-    /// Whether the sub-contact ended during this step (its last force is zero).
-    pub ended: bool,
-}
-
-/// What an observer sees after each step.
-pub struct StepView<'a> {
-    /// Simulated time after the step (s).
-    pub time: Real,
-    /// Time step (s).
-    pub dt: Real,
-    pub(crate) sim: &'a crate::simulation::Solver,
-}
-
-impl StepView<'_> {
-    /// Every sub-contact that was active at this step or ended in it, in the solver's fixed order.
-    pub fn sub_contacts(&self) -> impl Iterator<Item = SubContactView> + '_ {
-        self.sim.table.views()
-    }
-    /// The sub-contacts of [`StepView::sub_contacts`] folded in parallel: `fold` adds one to an
-    /// accumulator started by `init`; one accumulator per fixed block of the solver's order is
-    /// returned, in that order. Merged in that order, the result does not depend on the number
-    /// of threads. For observers that look at every sub-contact at every step.
-    pub fn fold_sub_contacts<T: Send>(
-        &self,
-        init: impl Fn() -> T + Sync,
-        fold: impl Fn(&mut T, SubContactView) + Sync,
-    ) -> Vec<T> {
-        self.sim.table.fold_views(init, fold)
-    }
-    /// Position of the centre of mass of the body with dense index `i` (m).
-    pub fn position(&self, i: u32) -> Vector {
-        self.sim.position(i)
-    }
-}
+pub use crate::views::{StepView, SubContactView};
 
 /// A measurement attached to a run.
 pub trait Observer: Send {

@@ -16,7 +16,7 @@ use crate::components::*;
 use crate::energy::{EnergyBudget, EnergyLedger, PairDissipation};
 use crate::law::ContactLaw;
 use crate::observer::{Observer, StepView};
-use crate::verlet::{
+use crate::solver::{
     f32_above, matrix, BodyKind, BodyState, ContactTable, EvalContext, Features, LawEntry, Margins,
     ShapeEntry,
 };
@@ -132,12 +132,6 @@ pub(crate) struct Solver {
     pub pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Threads asked for (0: one per core).
     pub threads: usize,
-}
-
-impl Solver {
-    pub(crate) fn position(&self, i: u32) -> Vector {
-        self.bodies[i as usize].pos
-    }
 }
 
 /// A DEM simulation: the ECS world of bodies, supports and sub-contacts, and its solver.
@@ -483,7 +477,7 @@ impl Simulation {
     /// the world's components and sub-contact mirrors by their count (a lower bound: the world's
     /// storage grows by doubling).
     pub fn memory_use(&self) -> Vec<(&'static str, usize)> {
-        use crate::verlet::bytes;
+        use crate::solver::bytes;
         let s = &self.solver;
         let [pairs, near, cands, slots, lists] = s.table.memory();
         let mut ecs_bodies = 0;
@@ -589,7 +583,8 @@ impl Simulation {
                 let view = StepView {
                     time: self.solver.time,
                     dt: self.solver.settings.dt,
-                    sim: &self.solver,
+                    table: &self.solver.table,
+                    bodies: &self.solver.bodies,
                 };
                 for &k in &every {
                     observers[k].after_step(&view);

@@ -255,7 +255,7 @@ impl Simulation {
                 feature_i: c.feature_i,
                 feature_j: c.feature_j,
             };
-            if !crate::verlet::candidate_fits(&cand, shape_of(c.i), shape_of(c.j)) {
+            if !crate::solver::candidate_fits(&cand, shape_of(c.i), shape_of(c.j)) {
                 return Err(format!(
                     "contact ({}, {}) names a feature its bodies do not have: {:?} {} / {}",
                     c.i, c.j, c.kind, c.feature_i, c.feature_j

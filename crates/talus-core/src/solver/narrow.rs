@@ -1,0 +1,291 @@
+//! Level 2 and the narrow phase: a pair's candidates listed anew when its bodies have moved
+//! relative to each other by the margin, then each candidate evaluated and its law called,
+//! histories kept in candidate order.
+
+use super::block::{Block, SlotList};
+use super::bodies::{turn_reach, BodyKind, BodyState, Features, ShapeEntry};
+use super::store::{candidate_of, f32_below, gap_step, Entry, Near, Pair, Slot, Wrench};
+use crate::law::{ContactKinematics, ContactLaw, ContactState};
+use crate::{Real, Vector};
+use talus_geometry::contact::{candidates, evaluate};
+use talus_geometry::{CandidateScratch, Listed};
+
+/// A contact law with how it is applied to a material pair.
+#[derive(Debug)]
+pub(crate) struct LawEntry {
+    pub law: Box<dyn ContactLaw>,
+    pub name: String,
+    /// Share the stiffness among the active points of a body pair.
+    pub share_stiffness: bool,
+}
+/// Everything the contact evaluation reads.
+pub(crate) struct EvalContext<'a> {
+    pub bodies: &'a [BodyState],
+    pub feats: &'a Features,
+    pub shapes: &'a [ShapeEntry],
+    pub kinds: &'a [BodyKind],
+    pub laws: &'a [LawEntry],
+    pub dt: Real,
+    pub margin: Real,
+}
+
+/// Per-thread buffers of the evaluation, kept from step to step by each worker thread: after
+/// the first steps the evaluation allocates only when a block's lists outgrow their room, and
+/// the threads do not contend for the allocator.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    geometry: CandidateScratch,
+    /// A refresh's new candidates, before they are stored, and packed.
+    listed: Vec<Listed>,
+    entries: Vec<Entry>,
+    /// A block being compacted, laid out anew before it is copied back.
+    fresh: Block,
+    refreshes: u64,
+}
+
+thread_local! {
+    pub(crate) static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
+/// Asks the processor to bring the cache line at `p` closer (a hint: it never faults).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch has no effect on memory or registers and does not fault on any address.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch::<_MM_HINT_T0>(p.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// A bound (m) on how far any core point of one body of `pair` has moved relative to the other
+/// since its candidates were listed (infinite if they must be listed anew): relative translation
+/// plus each body's accumulated rotation times its core radius.
+#[inline]
+fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
+    if pair.stale {
+        return Real::INFINITY;
+    }
+    let (bi, bj) = (&ctx.bodies[pair.i as usize], &ctx.bodies[pair.j as usize]);
+    let rel0 = Vector::from(pair.rel0.map(Real::from));
+    // Rounding to f32 moved each component by at most 2^-24 of itself (in the normal range):
+    // 2^-23 of the norm covers the offset's error.
+    (bi.pos - bj.pos - rel0).norm()
+        + rel0.norm() * Real::from(f32::EPSILON)
+        + (turn_reach(bi, bj, ctx.shapes) - Real::from(pair.turn0))
+}
+/// Evaluates one chunk of pairs with its block, booking energies per class in `energy`;
+/// returns the number of level-2 refreshes.
+pub(crate) fn evaluate_chunk(
+    pairs: &mut [Pair],
+    block: &mut Block,
+    energy: &mut [[Real; 2]],
+    ctx: &EvalContext,
+    scratch: &mut Scratch,
+) -> u64 {
+    scratch.refreshes = 0;
+    for k in 0..pairs.len() {
+        // The second bodies of the coming pairs are read out of order: ask for them before they
+        // are needed (the pairs and their block are read in order).
+        if let Some(p) = pairs.get(k + 8) {
+            prefetch(&ctx.bodies[p.j as usize]);
+        }
+        let pair = &mut pairs[k];
+        let mut moved = relative_motion(pair, ctx);
+        if moved >= ctx.margin {
+            refresh(pair, block, ctx, scratch);
+            moved = 0.0;
+        }
+        let d = eval_pair(pair, block, ctx, moved);
+        let e = &mut energy[pair.class as usize];
+        e[0] += d[0];
+        e[1] += d[1];
+    }
+    if block.wants_compaction() {
+        block.compact(pairs, &mut scratch.fresh);
+    }
+    scratch.refreshes
+}
+
+/// Lists the pair's candidates anew.
+fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut Scratch) {
+    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
+    let (shi, shj) = (
+        &ctx.shapes[bi.shape as usize].shape,
+        &ctx.shapes[bj.shape as usize].shape,
+    );
+    // Active sub-contacts are within the margin, hence always among the new candidates; the
+    // histories in `slots` are untouched.
+    scratch.listed.clear();
+    candidates(
+        &ctx.feats.view(i, bi, shi),
+        &ctx.feats.view(j, bj, shj),
+        ctx.margin,
+        &mut scratch.listed,
+        &mut scratch.geometry,
+    );
+    let step = gap_step(ctx.margin);
+    scratch.entries.clear();
+    (scratch.entries).extend(scratch.listed.iter().map(|l| Entry::new(l, step)));
+    block.set_cands(pair, &scratch.entries);
+    pair.rel0 = (bi.pos - bj.pos).map(|x| x as f32).into();
+    pair.turn0 = f32_below(turn_reach(bi, bj, ctx.shapes));
+    pair.stale = false;
+    scratch.refreshes += 1;
+}
+/// Clears what an inactive history reported for the last step, its mirror entity left in
+/// `orphans`: the history can go.
+#[inline]
+fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
+    slot.set_flags(slot.active(), false);
+    slot.dissipated = [0.0; 2];
+    orphans.extend(slot.entity.take());
+}
+
+/// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
+/// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
+/// friction. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
+#[inline]
+fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 2] {
+    let mut dissipated = [0.0; 2];
+    if pair.is_far() {
+        // No candidate, no history, no force: half the pairs of a dense packing.
+        debug_assert!(pair.active == 0);
+        return dissipated;
+    }
+    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
+    let (shi, shj) = (
+        &ctx.shapes[bi.shape as usize].shape,
+        &ctx.shapes[bj.shape as usize].shape,
+    );
+    let (si, sj) = (ctx.feats.view(i, bi, shi), ctx.feats.view(j, bj, shj));
+    let entry = &ctx.laws[pair.law as usize];
+    let share = if entry.share_stiffness {
+        1.0 / Real::from(pair.active.max(1))
+    } else {
+        1.0
+    };
+    let (ki, kj) = (bi.kind_in(ctx.kinds), bj.kind_in(ctx.kinds));
+    let effective_mass = match (ki.support, kj.support) {
+        (true, _) => kj.mass,
+        (_, true) => ki.mass,
+        _ => ki.mass * kj.mass / (ki.mass + kj.mass),
+    };
+    let radii = [shi.radius(), shj.radius()];
+    let rel_vel = |p: &Vector| {
+        (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)))
+    };
+    let (mut force, mut moment) = (Vector::zeros(), Vector::zeros());
+    let mut active = 0u16;
+    // Walk the candidates and the (sorted) histories together: `k` is the first history whose
+    // candidate is not below the current one. An active history is always among the candidates
+    // (it is within the margin); should one not be, it is evaluated all the same.
+    let Block {
+        near,
+        cands,
+        slots,
+        dead,
+        orphans,
+        ..
+    } = block;
+    let Near {
+        cands: cand_span,
+        slots: slot_span,
+        ..
+    } = &mut near[pair.near as usize];
+    let cands = &cands[cand_span.range()];
+    let step = gap_step(ctx.margin);
+    let mut slots = SlotList {
+        buf: slots,
+        span: slot_span,
+        dead: &mut dead[2],
+    };
+    let (mut a, mut k) = (0, 0);
+    let mut spent = false;
+    loop {
+        let (c, far) = match (cands.get(a), slots.get(k)) {
+            (Some(l), h) if h.is_none_or(|h| h.key() >= l.key()) => {
+                a += 1;
+                (l.key(), l.gap(step) > moved)
+            }
+            (_, Some(h)) if h.active() => (h.key(), false),
+            (_, Some(_)) => {
+                quiet(slots.at(k), orphans);
+                spent = true;
+                k += 1;
+                continue;
+            }
+            _ => break, // neither a candidate nor a history left
+        };
+        let (has, was_active) = match slots.get(k) {
+            Some(h) if h.key() == c => (true, h.active()),
+            _ => (false, false),
+        };
+        // An active one is always evaluated: it may end in this step.
+        let touching = if far && !was_active {
+            None
+        } else {
+            evaluate(&si, &sj, candidate_of(c))
+        };
+        match touching {
+            Some(g) => {
+                if !has {
+                    slots.insert(k, Slot::new(candidate_of(c)));
+                }
+                let slot = slots.at(k);
+                k += 1;
+                let kin = ContactKinematics {
+                    overlap: g.overlap,
+                    normal: g.normal,
+                    relative_velocity: rel_vel(&g.point),
+                    dt: ctx.dt,
+                    effective_mass,
+                    radii,
+                    stiffness_share: share,
+                };
+                let r = entry.law.respond(&kin, &mut slot.state);
+                slot.set_flags(true, false);
+                slot.point = g.point;
+                slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
+                force += r.force;
+                moment += g.point.cross(&r.force);
+                active += 1;
+                dissipated[0] += slot.dissipated[0];
+                dissipated[1] += slot.dissipated[1];
+            }
+            None if was_active => {
+                // The identity ended during this step. Its last force acted over the first half of
+                // the step (velocity-Verlet), doing work -1/2 F.v dt on the contact; what it
+                // stored is lost with it.
+                let slot = slots.at(k);
+                k += 1;
+                let st = &slot.state;
+                let v = rel_vel(&slot.point);
+                let wn = -0.5 * st.normal_force * st.normal.dot(&v) * ctx.dt;
+                let wt = -0.5 * st.tangential_force.dot(&v) * ctx.dt;
+                slot.dissipated = [wn + st.stored_normal, wt + st.stored_tangential];
+                slot.state = ContactState::default();
+                slot.set_flags(false, true);
+                dissipated[0] += slot.dissipated[0];
+                dissipated[1] += slot.dissipated[1];
+            }
+            None if has => {
+                quiet(slots.at(k), orphans);
+                spent = true;
+                k += 1;
+            }
+            None => {}
+        }
+    }
+    if spent {
+        slots.retain(|s| s.active() || s.ended());
+    }
+    let wrench = Wrench { force, moment };
+    block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
+    pair.active = active;
+    block.release_if_empty(pair); // a far pair again if nothing is left
+    dissipated
+}
