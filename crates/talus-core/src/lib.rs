@@ -5,6 +5,11 @@
 //! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
 //! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
 //! [`observer::ObserverPlugin`] with `inventory::submit!`.
+//!
+//! Files import only those before them: `params`, `energy`, `law`, `components`, `heap`,
+//! `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) -> [`views`] ->
+//! `simulation` (`mod`, `setup`, `queries`) -> [`observer`] -> `simulation/stepping`,
+//! [`driver`], [`snapshot`], [`packing`].
 
 pub mod components;
 pub mod driver;

@@ -153,17 +153,15 @@ impl Simulation {
         let shapes = (0..self.shape_count())
             .map(|k| ShapeRecord::of(self.shape(ShapeRef(k as u32))))
             .collect();
-        let s = self.solver_mut();
-        s.list_valid = false;
-        s.table.invalidate();
+        self.solver_mut().invalidate_lists();
         let s = self.solver();
         let world = self.world();
         let bodies = s
-            .order
+            .order()
             .iter()
-            .zip(&s.bodies)
+            .zip(s.bodies())
             .map(|(&e, b)| {
-                let kind = b.kind_in(&s.kinds);
+                let kind = b.kind_in(s.kinds());
                 let support = world.get::<&Support>(e).ok().map(|sp| sp.removed_at);
                 let name = world.get::<&Name>(e).ok().map(|n| n.0.clone());
                 let q = b.rot.quaternion();
@@ -184,7 +182,7 @@ impl Simulation {
             })
             .collect();
         let contacts = s
-            .table
+            .table()
             .pairs_slots()
             .flat_map(|(p, slots)| {
                 slots
@@ -204,14 +202,14 @@ impl Simulation {
         Snapshot {
             format: FORMAT.into(),
             version: VERSION,
-            time: s.time,
-            steps: s.steps,
-            dt: s.settings.dt,
-            materials: s.materials.clone(),
+            time: self.time(),
+            steps: self.steps(),
+            dt: self.settings().dt,
+            materials: self.materials().to_vec(),
             shapes,
             bodies,
             contacts,
-            ledger: s.ledger.clone(),
+            ledger: self.ledger().clone(),
         }
     }
 
@@ -335,13 +333,8 @@ impl Simulation {
                 (c.i, c.j, cand, v3(&c.point), c.state)
             })
             .collect();
-        let s = self.solver_mut();
-        s.time = snap.time;
-        s.steps = snap.steps;
-        (s.time_origin, s.step_origin) = (snap.time, snap.steps);
-        s.ledger = snap.ledger.clone();
-        s.table
-            .inject(records, &s.bodies, &s.kinds, &s.ledger, &s.class_law);
+        self.solver_mut()
+            .restore(snap.time, snap.steps, snap.ledger.clone(), records);
         Ok(())
     }
 }

@@ -1,0 +1,181 @@
+//! Building a simulation: shapes, bodies, supports, laws, removal times, threads.
+
+use super::*;
+
+impl Simulation {
+    /// Adds a shape to the shape table. Shapes of free bodies must be given in their principal
+    /// frame (centre of mass at the origin, axes along the principal axes of inertia).
+    pub fn add_shape(&mut self, shape: SpheroPolyhedron) -> ShapeRef {
+        self.solver.shapes.push(ShapeEntry::new(shape));
+        ShapeRef(self.solver.shapes.len() as u32 - 1)
+    }
+
+    /// The shape behind a [`ShapeRef`].
+    pub fn shape(&self, s: ShapeRef) -> &SpheroPolyhedron {
+        &self.solver.shapes[s.0 as usize].shape
+    }
+
+    /// Number of shapes in the table.
+    pub fn shape_count(&self) -> usize {
+        self.solver.shapes.len()
+    }
+
+    /// Makes room in the world for `n` more free bodies at once (the world's storage otherwise
+    /// grows by doubling).
+    pub fn reserve_bodies(&mut self, n: u32) {
+        self.world
+            .reserve::<(Pose, Velocity, Inertia, ShapeRef, Material, ContactForce)>(n);
+    }
+
+    /// Starts from an empty world, its storage released (a restore replaces every entity). The
+    /// solver must already hold no body and no sub-contact.
+    pub(crate) fn fresh_world(&mut self) {
+        let s = &mut self.solver;
+        assert!(s.bodies.is_empty() && s.table.pairs.is_empty());
+        // Handles of the old world mean nothing in the new one.
+        s.despawn.clear();
+        s.spawned.clear();
+        s.structure_dirty = true;
+        self.world = hecs::World::new();
+    }
+
+    /// Spawns a free body (a brick) and returns its entity.
+    pub fn spawn_body(
+        &mut self,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        inertia: Inertia,
+    ) -> Entity {
+        self.solver.structure_dirty = true;
+        let e = self.world.spawn((
+            pose,
+            velocity,
+            inertia,
+            shape,
+            Material(material),
+            ContactForce::default(),
+        ));
+        self.solver.spawned.push(e);
+        e
+    }
+
+    /// Spawns a support moving at the constant `velocity` (zero for a fixed board), removed at
+    /// time `removed_at` (s) if given.
+    pub fn spawn_support(
+        &mut self,
+        name: &str,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        removed_at: Option<Real>,
+    ) -> Entity {
+        self.solver.structure_dirty = true;
+        let e = self.world.spawn((
+            pose,
+            velocity,
+            Support { removed_at },
+            Name(name.to_string()),
+            shape,
+            Material(material),
+            ContactForce::default(),
+        ));
+        self.solver.spawned.push(e);
+        e
+    }
+
+    /// Removes a body or support now; its sub-contacts end and their stored energy is booked as
+    /// dissipated.
+    pub fn remove(&mut self, e: Entity) -> bool {
+        self.solver.structure_dirty = true;
+        self.world.despawn(e).is_ok()
+    }
+
+    /// Sets the contact law between materials `a` and `b`.
+    pub fn set_law(
+        &mut self,
+        a: u16,
+        b: u16,
+        name: &str,
+        law: Box<dyn ContactLaw>,
+        share_stiffness: bool,
+    ) {
+        let class = self.solver.ledger.class(a, b);
+        self.solver.laws.push(LawEntry {
+            law,
+            name: name.to_string(),
+            share_stiffness,
+        });
+        self.solver.class_law[class] = Some(self.solver.laws.len() as u16 - 1);
+        self.solver.list_valid = false;
+    }
+
+    /// The law set between materials `a` and `b`, by name.
+    pub fn law_name(&self, a: u16, b: u16) -> Option<&str> {
+        let class = self.solver.ledger.class(a, b);
+        self.solver.class_law[class].map(|l| self.solver.laws[l as usize].name.as_str())
+    }
+
+    /// Sets the removal time (s) of the support called `name`; false if there is none.
+    pub fn set_removal_time(&mut self, name: &str, removed_at: Option<Real>) -> bool {
+        let found: Vec<Entity> = self
+            .world
+            .query::<(Entity, &Name, &Support)>()
+            .iter()
+            .filter(|(_, n, _)| n.0 == name)
+            .map(|(e, ..)| e)
+            .collect();
+        for &e in &found {
+            if let Ok(mut sp) = self.world.get::<&mut Support>(e) {
+                sp.removed_at = removed_at;
+            }
+        }
+        let s = &mut self.solver;
+        s.next_removal = self
+            .world
+            .query::<&Support>()
+            .iter()
+            .filter_map(|sp| sp.removed_at)
+            .reduce(Real::min);
+        !found.is_empty()
+    }
+
+    /// Starts the clock again: time and step count to zero and an empty dissipation ledger, the
+    /// bodies and their contact histories kept (a run proper starting from a prepared packing).
+    pub fn restart_clock(&mut self) {
+        let s = &mut self.solver;
+        (s.time, s.steps, s.time_origin, s.step_origin) = (0.0, 0, 0.0, 0);
+        s.ledger = EnergyLedger::new(s.materials.len());
+    }
+
+    /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
+        self.solver.pool = Some(std::sync::Arc::new(make_pool(threads)?));
+        self.solver.threads = threads;
+        Ok(())
+    }
+
+    /// Number of threads the solver runs on.
+    pub fn threads(&self) -> usize {
+        match &self.solver.pool {
+            Some(p) => p.current_num_threads(),
+            None if self.solver.threads > 0 => self.solver.threads,
+            None => rayon::current_num_threads(),
+        }
+    }
+
+    /// The ECS world (read).
+    pub fn world(&self) -> &hecs::World {
+        &self.world
+    }
+
+    /// The ECS world (write). Edits of poses and velocities are read at the next
+    /// [`Simulation::advance`]; spawning or despawning bodies re-lays the solver's arrays.
+    /// Sub-contact entities are a mirror: editing them has no effect.
+    pub fn world_mut(&mut self) -> &mut hecs::World {
+        self.solver.structure_dirty = true;
+        &mut self.world
+    }
+}
