@@ -47,6 +47,11 @@ fn a_variant_sets_values_by_path_and_leaves_the_rest_byte_for_byte() {
         variant("dt-same", &[("dt", "2e-5")], true),
         variant("gate", &[("supports[name=gate].removed_at", "0.02")], false),
         variant(
+            "trap",
+            &[("supports[name=gate].velocity", "(0.35, 0.35, 0.0)")],
+            false,
+        ),
+        variant(
             "share",
             &[("contacts[materials=forex,brick].share_stiffness", "true")],
             false,
@@ -92,6 +97,7 @@ fn a_variant_sets_values_by_path_and_leaves_the_rest_byte_for_byte() {
     // time nor a pair the preparation gives a law of its own; `same_packing` overrides.
     let base_packing = &by("gate").packing;
     assert_eq!(&by("share").packing, base_packing);
+    assert_eq!(&by("trap").packing, base_packing);
     assert_eq!(&by("dt-same").packing, base_packing);
     for own in ["dt", "radius", "prep-g"] {
         assert_ne!(

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use talus_core::driver::{run as drive, Progress, RunPlan, RunStats};
 use talus_core::observer::Observer;
 use talus_core::output::write_atomic;
-use talus_core::{Real, Simulation, SimulationError};
+use talus_core::{Name, Real, Simulation, SimulationError, Support, Velocity};
 use talus_scenario::checkpoint;
 
 /// Options of `talus run`.
@@ -250,11 +250,29 @@ fn run_in(
                 prepared.display()
             );
         }
+        // The supports' motion of the run (the pour kept them still), to set again once the
+        // packing is restored.
+        let motions: Vec<(String, Velocity)> = built
+            .sim
+            .world()
+            .query::<(&Name, &Velocity, &Support)>()
+            .iter()
+            .map(|(n, v, _)| (n.0.clone(), *v))
+            .collect();
         let snap = checkpoint::read(&prepared)?;
         built
             .sim
             .restore(&snap)
             .map_err(|e| format!("{}: {e}", prepared.display()))?;
+        for (n, v, _) in built
+            .sim
+            .world_mut()
+            .query_mut::<(&Name, &mut Velocity, &Support)>()
+        {
+            if let Some((_, run)) = motions.iter().find(|(name, _)| *name == n.0) {
+                *v = *run;
+            }
+        }
         built.sim.restart_clock();
         let gravity = loaded.preparation_gravity().map_err(|e| e.to_string())?;
         packing = measure_packing(&built.sim, gravity);

@@ -154,7 +154,7 @@ const RUN_ONLY: &[&str] = &[
 ];
 
 /// Whether setting `path` changes the packing a preparation pours: not for the fields the pour
-/// does not read, a support's removal time (the pour keeps the gate closed), or a contact pair
+/// does not read, a support's motion or removal time (the pour keeps the gate closed), or a contact pair
 /// the preparation gives a law of its own; yes for everything else.
 fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
     if root.field("preparation").is_none() {
@@ -164,7 +164,12 @@ fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
     if RUN_ONLY.contains(&head) {
         return false;
     }
-    if head == "supports" && path.ends_with(".removed_at") {
+    // The pour holds every support still and in place: their motion and removal are the run's.
+    if head == "supports"
+        && [".removed_at", ".velocity", ".angular_velocity"]
+            .iter()
+            .any(|f| path.ends_with(f))
+    {
         return false;
     }
     if head == "contacts" {

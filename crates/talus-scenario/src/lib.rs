@@ -341,17 +341,23 @@ impl Loaded {
                 sref,
                 m,
                 if moves { tilted(pose) } else { pose },
-                Velocity {
-                    linear: if moves {
-                        turn(v3(d.velocity))
-                    } else {
-                        v3(d.velocity)
-                    },
-                    angular: if moves {
-                        turn(v3(d.angular_velocity))
-                    } else {
-                        v3(d.angular_velocity)
-                    },
+                // A preparation keeps every support still and in place (a gate stays closed):
+                // the run moves and removes them from its t = 0, as its scenario says.
+                if prep.is_some() {
+                    Velocity::default()
+                } else {
+                    Velocity {
+                        linear: if moves {
+                            turn(v3(d.velocity))
+                        } else {
+                            v3(d.velocity)
+                        },
+                        angular: if moves {
+                            turn(v3(d.angular_velocity))
+                        } else {
+                            v3(d.angular_velocity)
+                        },
+                    }
                 },
                 if prep.is_some() { None } else { d.removed_at },
             );

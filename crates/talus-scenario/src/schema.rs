@@ -74,8 +74,8 @@ pub struct Scenario {
     pub assumptions: Vec<String>,
 }
 
-/// The preparation of a packing: the same bodies and supports (removal times ignored: a gate
-/// stays closed), run with these contact laws until at rest; its final state is saved as
+/// The preparation of a packing: the same bodies and supports (held still, removal times
+/// ignored: a gate stays closed), run with these contact laws until at rest; its final state is saved as
 /// `prepared.json` in the run folder and the run proper starts from it, at t = 0 with an empty
 /// dissipation ledger.
 #[derive(Clone, Debug, Deserialize)]
@@ -185,7 +185,9 @@ pub enum Orientation {
     Sequence(Vec<Orientation>),
 }
 
-/// A support: a body of infinite mass, fixed or moving at a constant velocity.
+/// A support: a body of infinite mass, fixed or moving at a constant velocity. A preparation
+/// (the pour) keeps every support still; the run moves it from its t = 0 (a gate lifted at a
+/// finite speed: its velocity, and a `removed_at` once it is clear).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportDef {
