@@ -279,14 +279,32 @@ impl Edits {
     pub fn replace(&mut self, node: &Node, text: impl Into<String>) {
         self.splices.push((node.start, node.end, text.into()));
     }
+    /// Whether something is already added at byte `at` (then the next addition there needs its
+    /// own comma).
+    fn adds_at(&self, at: usize) -> bool {
+        self.splices.iter().any(|s| s.0 == at && s.1 == at)
+    }
     /// Adds the field `name: value` at the end of the struct `node`.
     pub fn add_field(&mut self, src: &str, node: &Node, name: &str, value: &str) {
         let close = node.end - 1;
         let before = src[node.start..close].trim_end();
-        let text = if before.ends_with(',') || before.ends_with('(') {
+        let text = if (before.ends_with(',') || before.ends_with('(')) && !self.adds_at(close) {
             format!(" {name}: {value}")
         } else {
             format!(", {name}: {value}")
+        };
+        self.splices.push((close, close, text));
+    }
+    /// Adds `item` (RON text) after the last item of the list or map `node`.
+    pub fn add_item(&mut self, src: &str, node: &Node, item: &str) {
+        let close = node.end - 1;
+        let before = src[node.start..close].trim_end();
+        let text = if (before.ends_with(',') || before.ends_with('[') || before.ends_with('{'))
+            && !self.adds_at(close)
+        {
+            format!(" {item}")
+        } else {
+            format!(", {item}")
         };
         self.splices.push((close, close, text));
     }

@@ -11,8 +11,12 @@
 //!   two, in either order;
 //! - `bodies[Lattice].spacing`: the one item written `Lattice(...)`.
 //!
-//! A path resolves to the span of one value, which the sweep replaces, or to a struct lacking
-//! its last field, to which the sweep adds it: everything else of the text stays byte for byte.
+//! - `supports[+]`: after the last item of a list (the value may hold several items, separated
+//!   by commas).
+//!
+//! A path resolves to the span of one value, which the sweep replaces, to a struct or a map
+//! lacking its last field or key, to which the sweep adds it, or to the end of a list, to which
+//! it appends: everything else of the text stays byte for byte.
 
 use crate::ronedit::{Edits, Kind, Node};
 
@@ -23,6 +27,10 @@ pub enum Target<'a> {
     Value(&'a Node),
     /// A struct without this field (added by the edit).
     Missing(&'a Node, String),
+    /// A map without this key (added by the edit).
+    MissingKey(&'a Node, String),
+    /// The end of a list (items appended by the edit).
+    Append(&'a Node),
 }
 
 /// One step of a path: a field name and an optional selector.
@@ -166,6 +174,9 @@ pub fn resolve<'a>(root: &'a Node, path: &str) -> Result<Target<'a>, String> {
             None if last && s.select.is_none() && matches!(parent.kind, Kind::Struct(..)) => {
                 return Ok(Target::Missing(parent, s.field.to_string()));
             }
+            None if last && s.select.is_none() && matches!(parent.kind, Kind::Map(..)) => {
+                return Ok(Target::MissingKey(parent, s.field.to_string()));
+            }
             None => {
                 return Err(format!(
                     "`{at}`: no such field or key ({})",
@@ -173,6 +184,14 @@ pub fn resolve<'a>(root: &'a Node, path: &str) -> Result<Target<'a>, String> {
                 ));
             }
         };
+        if s.select == Some("+") {
+            if !last || !matches!(node.kind, Kind::List(_)) {
+                return Err(format!(
+                    "`{at}[+]`: appends to a list, as the last step of a path"
+                ));
+            }
+            return Ok(Target::Append(node));
+        }
         if let Some(sel) = s.select {
             node = select(node, sel, &at)?;
             at.push_str(&format!("[{sel}]"));
@@ -203,6 +222,8 @@ pub fn set(
             edits.replace(n, text);
         }
         Target::Missing(parent, field) => edits.add_field(src, parent, &field, value),
+        Target::MissingKey(map, key) => edits.add_item(src, map, &format!("{key:?}: {value}")),
+        Target::Append(list) => edits.add_item(src, list, value),
     }
     Ok(())
 }
@@ -234,6 +255,9 @@ mod tests {
             ("contacts[materials=forex,brick].share_stiffness", "true"),
             ("contacts[materials=brick,brick].law", "walton-braun"),
             ("preparation.gravity", "(0.0, -9.81, 0.0)"),
+            ("shapes.ball", "Sphere(radius: 0.01)"),
+            ("shapes.cube", "Box(size: (1.0, 1.0, 1.0))"),
+            ("supports[+]", "(name: \"a\"), (name: \"b\")"),
         ])
         .unwrap();
         let want = SRC
@@ -256,6 +280,14 @@ mod tests {
             .replace(
                 "(duration: 1.0)",
                 "(duration: 1.0, gravity: (0.0, -9.81, 0.0))",
+            )
+            .replace(
+                "radius: 0.005)}",
+                "radius: 0.005), \"ball\": Sphere(radius: 0.01), \"cube\": Box(size: (1.0, 1.0, 1.0))}",
+            )
+            .replace(
+                "removed_at: 0.1)]",
+                "removed_at: 0.1), (name: \"a\"), (name: \"b\")]",
             );
         assert_eq!(out, want);
     }
@@ -270,6 +302,7 @@ mod tests {
         assert!(err("dt[0]").contains("not a list"));
         assert!(err("preparation.stop.x").contains("no such field"));
         assert!(err("").contains("empty"));
+        assert!(err("supports[+].name").contains("last step"));
         // Two edits of one value are refused when applied.
         assert!(edited(&[("dt", "1"), ("dt", "2")]).is_err());
     }
