@@ -38,12 +38,17 @@ fn run(path: &Path) -> (i32, String, PathBuf) {
     )
 }
 
-/// No output file holds a NaN or an infinity.
+/// No output file holds a NaN or an infinity (as CSV writes them), and every checkpoint reads
+/// back (its reader refuses the `null` JSON writes for them).
 fn nothing_non_finite(out: &Path) {
     for e in std::fs::read_dir(out).into_iter().flatten().flatten() {
-        let text = std::fs::read_to_string(e.path()).unwrap_or_default();
-        for bad in ["NaN", "inf", "null"] {
-            assert!(!text.contains(bad), "{} holds {bad}", e.path().display());
+        let path = e.path();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        for bad in ["NaN", "inf"] {
+            assert!(!text.contains(bad), "{} holds {bad}", path.display());
+        }
+        if text.contains("\"format\":\"talus-checkpoint\"") {
+            talus_scenario::checkpoint::read(&path).expect("a checkpoint that reads back");
         }
     }
 }
@@ -111,7 +116,7 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     let (code, err, out) = run(&path);
     assert_eq!(code, STOPPED, "{err}");
     assert!(err.contains("watchdog (overlap)"), "{err}");
-    assert!(err.contains("bodies 1 and 0 overlap by"), "{err}");
+    assert!(err.contains("bodies 0 and 1 overlap by"), "{err}");
     let snap = talus_scenario::checkpoint::read(&out.join("watchdog.json")).expect("readable");
     assert!(snap.time > 0.0);
     nothing_non_finite(&out);
@@ -122,7 +127,7 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
             ("params: (kn: 1e5,", "params: (kn: 10.0,"),
             (
                 "duration: 0.25,",
-                "duration: 0.05, watchdog: (action: Warn),",
+                "duration: 0.15, watchdog: (action: Warn),",
             ),
         ],
         "soft-warn",

@@ -66,6 +66,13 @@ struct BenchResult {
     /// What the simulation holds, by part, per body (bytes; see `Simulation::memory_use`).
     bytes_per_body: std::collections::BTreeMap<&'static str, f64>,
     prepared_state: String,
+    /// Wall-clock time (s) of one pass of the watchdog over the state (at each output time).
+    watchdog_pass_s: f64,
+    /// That pass as a fraction of the time of 1000 steps (one output interval of the
+    /// baseline).
+    watchdog_share_of_1000_steps: f64,
+    /// Whether the pass found a problem (it should not on the bench's flow).
+    watchdog_tripped: bool,
 }
 
 /// The bench's scenario for `n` bricks: a block of bricks above a 45 deg board, as RON text.
@@ -148,6 +155,13 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .query::<&talus_core::Inertia>()
         .iter()
         .count();
+    // One pass of the watchdog as `talus run` makes it at each output time (the energy budget
+    // and the checks), against the time of 1000 steps (the baseline's output interval).
+    let dog = talus_core::watchdog::Watchdog::new(Default::default(), &built.sim);
+    let t1 = Instant::now();
+    let b = built.sim.budget();
+    let tripped = dog.check_sample(&built.sim, (0.0, b.dissipated())).is_err();
+    let watchdog_pass_s = t1.elapsed().as_secs_f64();
     let stepping = peak_rss_mb();
     let code = status_mb("RssFile:");
     let result = BenchResult {
@@ -179,6 +193,9 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
             .map(|(k, b)| (k, (b as f64 / bodies as f64).round()))
             .collect(),
         prepared_state: cached.display().to_string(),
+        watchdog_pass_s,
+        watchdog_share_of_1000_steps: watchdog_pass_s / (1000.0 * wall / opts.steps as f64),
+        watchdog_tripped: tripped,
     };
     println!(
         "{}",
