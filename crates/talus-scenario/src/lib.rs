@@ -740,7 +740,7 @@ pub fn rotation(o: &Orientation) -> Result<Rotation, String> {
         Orientation::Identity => Ok(Rotation::identity()),
         Orientation::AxisAngle { axis, degrees } => {
             let a = v3(*axis);
-            if !(a.norm() > 0.0 && a.norm().is_finite()) || !degrees.is_finite() {
+            if !(a.norm() > 0.0 && a.norm().is_finite() && degrees.is_finite()) {
                 return Err(format!(
                     "an AxisAngle needs a finite non-zero axis and a finite angle, got axis \
                      {axis:?} and {degrees} deg"
