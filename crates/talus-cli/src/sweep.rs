@@ -278,10 +278,14 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 e.replace(node, text);
             }
             if let Some(s) = seed {
-                for l in &lattices {
+                // The k-th lattice of the base gets seed + k 2^32: two lattices of one pour (the
+                // courses of a pile, say) draw different orientations, and no lattice of one
+                // run draws those of another run's (seeds below 2^32).
+                for (k, l) in lattices.iter().enumerate() {
+                    let s = s.wrapping_add((k as u64) << 32).to_string();
                     match l.field("random_orientation_seed") {
-                        Some(n) => e.replace(n, s.to_string()),
-                        None => e.add_field(base, l, "random_orientation_seed", &s.to_string()),
+                        Some(n) => e.replace(n, s),
+                        None => e.add_field(base, l, "random_orientation_seed", &s),
                     }
                 }
             }

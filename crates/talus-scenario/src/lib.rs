@@ -439,6 +439,7 @@ impl Loaded {
                     frame,
                     random_orientation_seed,
                     max_tilt_deg,
+                    max_yaw_deg,
                     orientation,
                     stagger,
                     velocity,
@@ -453,6 +454,17 @@ impl Loaded {
                                 format!("{entry}.max_tilt_deg"),
                                 &at,
                                 format!("must be in [0, 180] degrees, got {t}"),
+                            ));
+                        }
+                    }
+                    if let Some(y) = max_yaw_deg {
+                        if !(0.0..=180.0).contains(y) || max_tilt_deg.is_none() {
+                            return Err(self.err(
+                                format!("{entry}.max_yaw_deg"),
+                                &at,
+                                format!(
+                                    "must be in [0, 180] degrees, with a max_tilt_deg, got {y}"
+                                ),
                             ));
                         }
                     }
@@ -477,7 +489,10 @@ impl Loaded {
                                 );
                                 let random = match (rng.as_mut(), max_tilt_deg) {
                                     (Some(g), None) => g.rotation(),
-                                    (Some(g), Some(t)) => g.yaw_tilt(t.to_radians()),
+                                    (Some(g), Some(t)) => g.yaw_tilt(
+                                        max_yaw_deg.map(|y| y.to_radians()),
+                                        t.to_radians(),
+                                    ),
                                     (None, _) => Rotation::identity(),
                                 };
                                 let r = frame * random * base;

@@ -43,11 +43,17 @@ impl SplitMix64 {
         Rotation::from_quaternion(q)
     }
 
-    /// A uniformly random turn about y, then a tilt by an angle uniform in [0, max_tilt] (rad)
-    /// about a uniformly random axis of the x-z plane.
-    pub fn yaw_tilt(&mut self, max_tilt: Real) -> Rotation {
+    /// A uniformly random turn about y (a full turn, or within [-max_yaw, max_yaw] rad), then a
+    /// tilt by an angle uniform in [0, max_tilt] (rad) about a uniformly random axis of the x-z
+    /// plane.
+    pub fn yaw_tilt(&mut self, max_yaw: Option<Real>, max_tilt: Real) -> Rotation {
         use std::f64::consts::TAU;
-        let yaw = Rotation::from_axis_angle(&nalgebra::Vector3::y_axis(), TAU * self.uniform());
+        let u = self.uniform();
+        let angle = match max_yaw {
+            None => TAU * u,
+            Some(m) => (2.0 * u - 1.0) * m,
+        };
+        let yaw = Rotation::from_axis_angle(&nalgebra::Vector3::y_axis(), angle);
         let phi = TAU * self.uniform();
         let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(phi.cos(), 0.0, phi.sin()));
         Rotation::from_axis_angle(&axis, max_tilt * self.uniform()) * yaw

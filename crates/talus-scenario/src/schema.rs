@@ -260,6 +260,11 @@ pub enum BodiesDef {
         /// a pour), then a tilt about a random perpendicular axis by at most this angle (deg).
         #[serde(default)]
         max_tilt_deg: Option<f64>,
+        /// With a seed and `max_tilt_deg`: the turn about the second axis drawn uniformly in
+        /// [-max_yaw_deg, max_yaw_deg] (deg) instead of a full turn (bricks laid in rows, each
+        /// slightly askew).
+        #[serde(default)]
+        max_yaw_deg: Option<f64>,
         /// Shift every other layer (odd `b`) by half a spacing along the first and third axes,
         /// so that a poured layer lands across the joints of the one below instead of stacking
         /// into columns.
