@@ -34,29 +34,16 @@ pub struct RunRow {
 }
 
 /// The deposit columns, in the order of Table 2.
-pub const DEPOSIT_KEYS: [&str; 7] = [
-    "L_cm",
-    "R_cm",
-    "W_cm",
-    "H_cm",
-    "X_CM_cm",
-    "phi_cm_deg",
-    "phi_ap_deg",
-];
+pub const DEPOSIT_KEYS: [&str; 7] = talus_report::deposit::TABLE2_KEYS;
 
-/// Every measure of a run's report in the tables: Table 2's, then the front velocity at the
-/// hinge (m/s) and the end of motion (s).
-pub const MEASURE_KEYS: [&str; 9] = [
-    "L_cm",
-    "R_cm",
-    "W_cm",
-    "H_cm",
-    "X_CM_cm",
-    "phi_cm_deg",
-    "phi_ap_deg",
-    "front_hinge_m_s",
-    "motion_end_s",
-];
+/// The measures of the flow after Table 2's: the front velocity at the hinge (m/s) and the end
+/// of motion (s).
+pub const FLOW_KEYS: [&str; 2] = ["front_hinge_m_s", "motion_end_s"];
+
+/// Every measure of a run's report in the tables: Table 2's, then the flow's.
+fn measure_keys() -> impl Iterator<Item = &'static str> {
+    DEPOSIT_KEYS.into_iter().chain(FLOW_KEYS)
+}
 
 fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
     let text = std::fs::read_to_string(dir.join("summary.json"))
@@ -83,21 +70,15 @@ fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
     }
     let deposit = if dir.join("frames").is_dir() {
         talus_report::report(dir).map(|rep| {
-            let d = &rep.deposit;
-            DEPOSIT_KEYS
-                .iter()
-                .chain(&MEASURE_KEYS[DEPOSIT_KEYS.len()..])
-                .zip([
-                    d.l_cm,
-                    d.r_cm,
-                    d.w_cm,
-                    d.h_cm,
-                    d.x_cm_cm,
-                    d.phi_cm_deg,
-                    d.phi_ap_deg,
-                    rep.front_speed_at_hinge_m_s.unwrap_or(f64::NAN),
-                    rep.motion_end_s.unwrap_or(f64::NAN),
-                ])
+            let flow = [rep.front_speed_at_hinge_m_s, rep.motion_end_s];
+            rep.deposit
+                .table2()
+                .into_iter()
+                .chain(
+                    FLOW_KEYS
+                        .into_iter()
+                        .zip(flow.map(|v| v.unwrap_or(f64::NAN))),
+                )
                 .map(|(k, v)| (k.to_string(), v))
                 .collect()
         })
@@ -186,7 +167,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
     for m in &mechs {
         let _ = write!(csv, ",share_{}_percent", m.replace(' ', "_"));
     }
-    for k in MEASURE_KEYS {
+    for k in measure_keys() {
         let _ = write!(csv, ",{k}");
     }
     csv.push('\n');
@@ -209,7 +190,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
         for m in &mechs {
             let _ = write!(csv, ",{}", fmt(share(row, m)));
         }
-        for k in MEASURE_KEYS {
+        for k in measure_keys() {
             let _ = write!(csv, ",{}", fmt(dep(row, k)));
         }
         csv.push('\n');
@@ -230,7 +211,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
     let cols: Vec<String> = ["n".to_string(), "dissipated (J)".to_string()]
         .into_iter()
         .chain(mechs.iter().map(|m| format!("{m} (%)")))
-        .chain(MEASURE_KEYS.iter().map(|k| k.to_string()))
+        .chain(measure_keys().map(str::to_string))
         .collect();
     let _ = writeln!(md, "| variant | {} |", cols.join(" | "));
     let _ = writeln!(md, "|---|{}", "---|".repeat(cols.len()));
@@ -262,7 +243,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
                 cell(of(v).into_iter().map(|r| share(r, m)).collect())
             );
         }
-        for k in MEASURE_KEYS {
+        for k in measure_keys() {
             line += &format!(
                 " | {}",
                 cell(of(v).into_iter().map(|r| dep(r, k)).collect())
@@ -274,8 +255,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
     // its standard error sqrt(s_a^2/n_a + s_b^2/n_b), marked where it exceeds twice that.
     if variants.len() > 1 {
         let base = variants[0];
-        let measures: Vec<(String, Box<Metric>)> = MEASURE_KEYS
-            .iter()
+        let measures: Vec<(String, Box<Metric>)> = measure_keys()
             .map(|k| (k.to_string(), Box::new(dep) as Box<Metric>))
             .chain(
                 mechs

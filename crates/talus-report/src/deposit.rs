@@ -241,6 +241,33 @@ pub struct Deposit {
     pub bricks_excluded: usize,
 }
 
+/// The keys of Table 2's measures, in the table's order (the names in `deposit.json`).
+pub const TABLE2_KEYS: [&str; 7] = [
+    "L_cm",
+    "R_cm",
+    "W_cm",
+    "H_cm",
+    "X_CM_cm",
+    "phi_cm_deg",
+    "phi_ap_deg",
+];
+
+impl Deposit {
+    /// Table 2's measures by key (cm and deg), in the table's order.
+    pub fn table2(&self) -> [(&'static str, f64); 7] {
+        let v = [
+            self.l_cm,
+            self.r_cm,
+            self.w_cm,
+            self.h_cm,
+            self.x_cm_cm,
+            self.phi_cm_deg,
+            self.phi_ap_deg,
+        ];
+        std::array::from_fn(|k| (TABLE2_KEYS[k], v[k]))
+    }
+}
+
 /// Measures the deposit: `initial` and `last` are the bricks of the first and last frames, in
 /// the same id order, `kept` says which belong to the deposit (in the last frame), `top` is
 /// the top point of phi_ap (m), `slope_deg` the slope's angle.
