@@ -185,7 +185,7 @@ mod tests {
         let text = "S(\n  a: 1,\n  p: (kn: 1e5, mu: 0.4, kn: 2e5),\n)";
         let d = find_duplicate_key(text).unwrap();
         assert_eq!(d.key, "kn");
-        assert_eq!(d.at, (3, 26));
+        assert_eq!(d.at, (3, 25));
         assert_eq!(d.first_line, 3);
         let text = "S(shapes: {\n \"b\": Sphere(radius: 1),\n \"b\": Sphere(radius: 2)})";
         assert_eq!(find_duplicate_key(text).unwrap().at, (3, 2));
