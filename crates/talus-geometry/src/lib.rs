@@ -6,12 +6,14 @@
 //! edge-edge and vertex-face. Every length is in metres.
 
 pub mod contact;
+pub mod hull;
 pub mod mass;
 pub mod math;
 pub mod posed;
 pub mod shape;
 
 pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubContactKind};
+pub use hull::{convex_hull, HullError};
 pub use mass::MassProperties;
 pub use math::{Real, Rotation, Vector};
 pub use posed::PosedShape;

@@ -51,7 +51,13 @@ impl MassProperties {
     /// Integrates the mass properties of `shape` with uniform `density` (kg/m^3). `resolution` is
     /// the number of finest cells across the shape's largest extent (256 gives a relative error
     /// of about 1e-5 on the brick's volume); the cost grows as its square.
+    ///
+    /// A closed core swept by no sphere (radius 0) is integrated exactly instead
+    /// ([`Self::of_polyhedron`]).
     pub fn integrate(shape: &SpheroPolyhedron, density: Real, resolution: u32) -> MassProperties {
+        if shape.radius() == 0.0 && shape.is_solid() {
+            return Self::of_polyhedron(shape, density);
+        }
         let posed = PosedBuffers::new(shape, Vector::zeros(), Rotation::identity());
         let r = shape.radius();
         let (mut lo, mut hi) = (
@@ -84,6 +90,45 @@ impl MassProperties {
                 }
             }
         }
+        Self::from_moments(&acc, density, extent)
+    }
+
+    /// Exact mass properties of a closed convex core with uniform `density` (kg/m^3), its
+    /// sweeping radius ignored: the divergence theorem over the tetrahedra joining the vertices'
+    /// mean to each face's fan triangles (faces counter-clockwise from outside).
+    pub fn of_polyhedron(shape: &SpheroPolyhedron, density: Real) -> MassProperties {
+        let v = shape.vertices();
+        let o = v.iter().sum::<Vector>() / v.len() as Real;
+        let mut acc = Moments::default();
+        for f in 0..shape.face_count() {
+            let face = shape.face(f);
+            let a = v[face[0] as usize] - o;
+            for k in 1..face.len() - 1 {
+                let (b, c) = (v[face[k] as usize] - o, v[face[k + 1] as usize] - o);
+                // Tetrahedron (0, a, b, c): volume det/6, centroid (a+b+c)/4, and second moment
+                // V/20 (sum of w w^T + (sum w)(sum w)^T) over its corners w.
+                let vol = a.dot(&b.cross(&c)) / 6.0;
+                let sum = a + b + c;
+                acc.m0 += vol;
+                acc.m1 += sum * (vol / 4.0);
+                acc.m2 += (a * a.transpose()
+                    + b * b.transpose()
+                    + c * c.transpose()
+                    + sum * sum.transpose())
+                    * (vol / 20.0);
+            }
+        }
+        // Back to the shape's frame: shift the moments from `o` to the origin.
+        let m1 = acc.m1 + o * acc.m0;
+        acc.m2 += o * acc.m1.transpose() + acc.m1 * o.transpose() + o * o.transpose() * acc.m0;
+        acc.m1 = m1;
+        let (c, h) = shape.core_box();
+        Self::from_moments(&acc, density, (c.abs() + h).max() * 2.0)
+    }
+
+    /// Volume, centre, principal inertia and frame from the moments of the volume about the
+    /// shape's origin; `extent` (m) is the shape's size, the scale of "zero".
+    fn from_moments(acc: &Moments, density: Real, extent: Real) -> MassProperties {
         let volume = acc.m0;
         let com = acc.m1 / volume;
         // Inertia tensor about the centre of mass from the second moments: I = tr(S) 1 - S.
@@ -148,6 +193,20 @@ fn refine(
         acc.add_cube(c, h, 1.0);
     } else if d >= half_diag {
     } else if depth == 0 {
+        // Inside the core the distance to it is 0; its depth below the nearest face plane makes
+        // the distance signed, for a radius thinner than the finest cell (where, with a thicker
+        // one, no finest cell has its centre in the core).
+        let d = if d <= -r && shape.is_solid() {
+            d + (0..shape.face_count())
+                .map(|f| {
+                    let n = shape.face_normals()[f];
+                    (c - shape.vertices()[shape.face(f)[0] as usize]).dot(&n)
+                })
+                .fold(Real::NEG_INFINITY, Real::max)
+                .min(0.0)
+        } else {
+            d
+        };
         acc.add_cube(c, h, (0.5 - d / h).clamp(0.0, 1.0));
     } else {
         let q = h * 0.25;
