@@ -321,6 +321,17 @@ fn shape_ron(s: &ShapeDef) -> String {
                 .join(", "),
             num(*radius)
         ),
+        ShapeDef::ConvexHull { points, radius } => format!(
+            "ConvexHull(points: [{}], radius: {})",
+            points.iter().map(triple).collect::<Vec<_>>().join(", "),
+            num(*radius)
+        ),
+        ShapeDef::Mesh { file, radius, hull } => {
+            format!(
+                "Mesh(file: {file:?}, radius: {}, hull: {hull})",
+                num(*radius)
+            )
+        }
     }
 }
 

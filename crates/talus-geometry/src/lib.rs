@@ -9,6 +9,7 @@ pub mod contact;
 pub mod hull;
 pub mod mass;
 pub mod math;
+pub mod mesh;
 pub mod posed;
 pub mod shape;
 
@@ -16,5 +17,6 @@ pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubCo
 pub use hull::{convex_hull, HullError};
 pub use mass::MassProperties;
 pub use math::{Real, Rotation, Vector};
+pub use mesh::{mesh_block, MeshError};
 pub use posed::PosedShape;
 pub use shape::{ShapeError, SpheroPolyhedron};

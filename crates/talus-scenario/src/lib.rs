@@ -6,6 +6,7 @@
 //! its domain) from the place of the offending entry in the text.
 
 pub mod checkpoint;
+pub mod meshfile;
 pub mod rng;
 pub mod schema;
 
@@ -264,7 +265,8 @@ impl Loaded {
         // Shapes.
         let mut shapes: BTreeMap<&str, SpheroPolyhedron> = BTreeMap::new();
         for (name, def) in &s.shapes {
-            let shape = make_shape(def).map_err(|e| {
+            let dir = self.file.parent().unwrap_or(Path::new(""));
+            let shape = make_shape_in(def, dir).map_err(|e| {
                 self.err(format!("shapes[\"{name}\"]"), &["shapes", &quoted(name)], e)
             })?;
             shapes.insert(name.as_str(), shape);
@@ -682,9 +684,23 @@ fn nalgebra_unit(a: Vector) -> talus_core::geometry::math::UnitVector {
     talus_core::geometry::math::UnitVector::new_normalize(a)
 }
 
-/// The sphero-polyhedron of a shape definition, or why it is not a valid one.
+/// The sphero-polyhedron of a shape definition, or why it is not a valid one; mesh files are
+/// found relative to the working directory.
 pub fn make_shape(def: &ShapeDef) -> Result<SpheroPolyhedron, String> {
+    make_shape_in(def, Path::new(""))
+}
+
+/// As [`make_shape`], with mesh files found relative to the folder `dir`.
+pub fn make_shape_in(def: &ShapeDef, dir: &Path) -> Result<SpheroPolyhedron, String> {
     let r = match def {
+        ShapeDef::ConvexHull { points, radius } => {
+            let points: Vec<Vector> = points.iter().map(|p| v3(*p)).collect();
+            return talus_geometry::convex_hull(&points, *radius)
+                .map_err(|e| format!("ConvexHull: {e}"));
+        }
+        ShapeDef::Mesh { file, radius, hull } => {
+            return meshfile::mesh_shape(&dir.join(file), *radius, *hull);
+        }
         ShapeDef::RoundedBox { size, radius } => SpheroPolyhedron::rounded_box(v3(*size), *radius),
         ShapeDef::Sphere { radius } => SpheroPolyhedron::sphere(*radius),
         ShapeDef::Board {

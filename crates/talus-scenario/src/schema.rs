@@ -168,6 +168,18 @@ pub enum ShapeDef {
         edges: Vec<[u32; 2]>,
         radius: f64,
     },
+    /// The convex hull of `points` (m, at least 4, not coplanar, none repeated), its coplanar
+    /// facets merged into one face each, swept by `radius` (m).
+    ConvexHull { points: Vec<Vec3>, radius: f64 },
+    /// A block read from an OBJ or STL `file` (path relative to the scenario file, coordinates
+    /// in m), swept by `radius` (m): the convex hull of its vertices with `hull: true`, else the
+    /// mesh itself, which must be closed and convex.
+    Mesh {
+        file: String,
+        radius: f64,
+        #[serde(default)]
+        hull: bool,
+    },
 }
 
 /// An orientation.
