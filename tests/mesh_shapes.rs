@@ -214,3 +214,34 @@ fn bevelled_brick_is_the_brick_less_its_bevels() {
     let lower = a * b * c - cuts;
     assert!(v > lower && v < lower + a.powi(3) * t * t, "{v} {lower}");
 }
+
+#[test]
+fn convex_hull_shape_in_a_scenario() {
+    let from = "\"brick\": RoundedBox(size: (0.031, 0.015, 0.008), radius: 0.001)";
+    // The brick's core corners and its centre: the same block as the RoundedBox.
+    let corners = "(-0.0145, -0.0065, -0.003), (0.0145, -0.0065, -0.003), \
+        (-0.0145, 0.0065, -0.003), (0.0145, 0.0065, -0.003), (-0.0145, -0.0065, 0.003), \
+        (0.0145, -0.0065, 0.003), (-0.0145, 0.0065, 0.003), (0.0145, 0.0065, 0.003)";
+    let hull =
+        format!("\"brick\": ConvexHull(points: [{corners}, (0.0, 0.0, 0.0)], radius: 0.001)");
+    let a = only_body(&build("brick-slide-45.ron", &[(from, &hull)]).sim).2;
+    let b = only_body(&build("brick-slide-45.ron", &[]).sim).2;
+    // The same cells see the same distances: mass and principal inertia to 1e-9.
+    assert!((a.mass / b.mass - 1.0).abs() < 1e-9);
+    for k in 0..3 {
+        let (x, y) = (a.principal[k], b.principal[k]);
+        assert!((x / y - 1.0).abs() < 1e-9, "{x} {y}");
+    }
+    // A repeated point is refused, with the shape and the points named.
+    let twice = format!(
+        "\"brick\": ConvexHull(points: [{corners}, (0.0145, 0.0065, 0.003)], radius: 0.001)"
+    );
+    let e = match load("brick-slide-45.ron", &[(from, &twice)]).build() {
+        Ok(_) => panic!("a repeated point was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("shapes[\"brick\"]") && e.contains("points 7 and 8 are the same point"),
+        "{e}"
+    );
+}
