@@ -126,7 +126,7 @@ fn check_cloud(points: &[Vector]) -> Result<(), HullError> {
     Ok(())
 }
 
-fn far<'a>(points: &'a [Vector], d: impl Fn(&Vector) -> Real) -> &'a Vector {
+fn far(points: &[Vector], d: impl Fn(&Vector) -> Real) -> &Vector {
     points
         .iter()
         .max_by(|a, b| d(a).total_cmp(&d(b)))
