@@ -36,7 +36,7 @@ const BOARD: u16 = 1;
 
 fn laws() -> Vec<&'static ContactLawPlugin> {
     talus_plugins::link();
-    let laws = contact_laws();
+    let laws = contact_laws().expect("no law registered twice").to_vec();
     let names: Vec<_> = laws.iter().map(|p| p.name).collect();
     for expected in [
         "bilinear",

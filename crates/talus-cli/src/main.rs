@@ -106,6 +106,11 @@ fn main() -> ExitCode {
     talus_core::heap::single_heap();
     talus_plugins::link();
     let cli = Cli::parse();
+    // Two plugins of one name stop every command, naming both crates.
+    if let Err(e) = talus_core::registry::check() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     match cli.command {
         Command::Run {
             scenario,
@@ -242,7 +247,10 @@ fn check(path: &Path) -> ExitCode {
 fn plugins_text() -> String {
     use talus_core::params::describe;
     let mut s = String::from("Contact laws:\n");
-    for p in talus_core::law::contact_laws() {
+    // `main` checked the registries before any command ran.
+    let laws = talus_core::law::contact_laws().unwrap_or_default();
+    let observers = talus_core::observer::observers().unwrap_or_default();
+    for p in laws {
         s += &format!(
             "  {} - {}\n{}",
             p.name,
@@ -251,7 +259,7 @@ fn plugins_text() -> String {
         );
     }
     s += "Observers:\n";
-    for p in talus_core::observer::observers() {
+    for p in observers {
         s += &format!(
             "  {} - {}\n{}",
             p.name,

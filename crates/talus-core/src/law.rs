@@ -171,6 +171,8 @@ pub fn normal_approach(kin: &ContactKinematics) -> Real {
 pub struct ContactLawPlugin {
     /// Name used in scenarios (`law: "bilinear"`).
     pub name: &'static str,
+    /// The crate that registers it: `origin: talus_core::origin!()`.
+    pub origin: crate::registry::Origin,
     /// One line on what the law is, with its reference.
     pub summary: &'static str,
     /// Its parameters, in SI units.
@@ -195,16 +197,26 @@ impl ContactLawPlugin {
 
 inventory::collect!(ContactLawPlugin);
 
-/// Every registered contact law, sorted by name.
-pub fn contact_laws() -> Vec<&'static ContactLawPlugin> {
-    let mut v: Vec<_> = inventory::iter::<ContactLawPlugin>.into_iter().collect();
-    v.sort_by_key(|p| p.name);
-    v
+/// Every registered contact law, sorted by name, or the error that names the crates of a name
+/// registered twice. Read once and cached.
+pub fn contact_laws() -> Result<&'static [&'static ContactLawPlugin], String> {
+    static LAWS: std::sync::OnceLock<Result<Vec<&'static ContactLawPlugin>, String>> =
+        std::sync::OnceLock::new();
+    LAWS.get_or_init(|| {
+        crate::registry::sorted_unique(
+            "contact law",
+            inventory::iter::<ContactLawPlugin>,
+            |p| p.name,
+            |p| p.origin,
+        )
+    })
+    .as_deref()
+    .map_err(Clone::clone)
 }
 
 /// The registered law called `name`, or an error that lists the known ones.
 pub fn find_law(name: &str) -> Result<&'static ContactLawPlugin, String> {
-    let laws = contact_laws();
+    let laws = contact_laws()?;
     laws.iter()
         .find(|p| p.name == name)
         .copied()

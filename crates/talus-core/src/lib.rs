@@ -4,7 +4,8 @@
 //!
 //! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
 //! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
-//! [`observer::ObserverPlugin`] with `inventory::submit!`.
+//! [`observer::ObserverPlugin`] with `inventory::submit!`, its `origin: talus_core::origin!()`
+//! naming the crate, so that two registrations of one name are refused (see [`registry`]).
 
 pub mod components;
 pub mod driver;
@@ -15,6 +16,7 @@ pub mod observer;
 pub mod output;
 pub mod packing;
 pub mod params;
+pub mod registry;
 pub mod simulation;
 pub mod snapshot;
 mod verlet;

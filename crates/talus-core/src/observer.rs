@@ -90,6 +90,8 @@ pub trait Observer: Send {
 pub struct ObserverPlugin {
     /// Name used in scenarios (`observers: [(name: "energy")]`).
     pub name: &'static str,
+    /// The crate that registers it: `origin: talus_core::origin!()`.
+    pub origin: crate::registry::Origin,
     /// One line on what it measures and which files it writes.
     pub summary: &'static str,
     /// Its parameters, in SI units.
@@ -100,11 +102,22 @@ pub struct ObserverPlugin {
 
 inventory::collect!(ObserverPlugin);
 
-/// Every registered observer, sorted by name.
-pub fn observers() -> Vec<&'static ObserverPlugin> {
-    let mut v: Vec<_> = inventory::iter::<ObserverPlugin>.into_iter().collect();
-    v.sort_by_key(|p| p.name);
-    v
+/// Every registered observer, sorted by name, or the error that names the crates of a name
+/// registered twice. Read once and cached.
+pub fn observers() -> Result<&'static [&'static ObserverPlugin], String> {
+    static OBSERVERS: std::sync::OnceLock<Result<Vec<&'static ObserverPlugin>, String>> =
+        std::sync::OnceLock::new();
+    OBSERVERS
+        .get_or_init(|| {
+            crate::registry::sorted_unique(
+                "observer",
+                inventory::iter::<ObserverPlugin>,
+                |p| p.name,
+                |p| p.origin,
+            )
+        })
+        .as_deref()
+        .map_err(Clone::clone)
 }
 
 /// Builds the observer `name` from raw parameter values, or says why not (listing known names).
@@ -112,7 +125,7 @@ pub fn build_observer(
     name: &str,
     given: &std::collections::BTreeMap<String, Real>,
 ) -> Result<Box<dyn Observer>, String> {
-    let all = observers();
+    let all = observers()?;
     let plugin = all.iter().find(|p| p.name == name).ok_or_else(|| {
         let known: Vec<_> = all.iter().map(|p| p.name).collect();
         format!(

@@ -128,6 +128,7 @@ impl ContactLaw for Bilinear {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "bilinear",
+        origin: talus_core::origin!(),
         summary: "the paper's law (Richefeu et al. 2012): loading kn, unloading on en2 kn h, \
                   tangential spring kt = kt_over_kn kn capped by mu fn",
         params: PARAMS,

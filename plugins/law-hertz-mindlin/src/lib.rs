@@ -270,6 +270,7 @@ impl ContactLaw for HertzMindlin {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "hertz-mindlin",
+        origin: talus_core::origin!(),
         summary: "Hertz 4/3 E* sqrt(R*) h^1.5 with damping 2 beta sqrt(m S_n) (beta from the \
                   restitution e), Mindlin tangential stiffness 8 G* sqrt(R* h) capped by mu fn",
         params: PARAMS,

@@ -164,6 +164,7 @@ impl ContactLaw for SpringDashpot {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "spring-dashpot",
+        origin: talus_core::origin!(),
         summary: "linear spring kn and dashpot 2 zeta sqrt(m kn) (zeta from the restitution e), \
                   never attractive; tangential spring kt = kt_over_kn kn capped by mu fn",
         params: PARAMS,

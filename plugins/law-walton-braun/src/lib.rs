@@ -142,6 +142,7 @@ impl ContactLaw for WaltonBraun {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "walton-braun",
+        origin: talus_core::origin!(),
         summary: "Walton and Braun (1986): loading kn h, unloading on kn/en2 (h - h0) from the \
                   plastic overlap h0; tangential spring kt = kt_over_kn kn capped by mu fn",
         params: PARAMS,

@@ -96,6 +96,7 @@ impl EnergyObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "energy",
+        origin: talus_core::origin!(),
         summary: "energy budget over time (potential, kinetic x/y/z/rotation, stored elastic, \
                   dissipation per mechanism and material pair, balance error) -> energy.csv",
         params: &[],

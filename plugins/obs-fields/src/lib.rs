@@ -421,6 +421,7 @@ impl Observer for FieldsObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "fields",
+        origin: talus_core::origin!(),
         summary: "coarse-grained fields on the symmetry plane (slab |Z| < half_width): mass-weighted \
                   speed and angular speed, Love-Weber mean stress, on an X-Y grid every interval \
                   -> fields/fields-NNNN.vtk, fields.pvd, speed/angular_speed/mean_stress-NNNN.png",

@@ -495,6 +495,7 @@ impl Observer for FramesObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "frames",
+        origin: talus_core::origin!(),
         summary: "state of every free body (position, orientation quaternion, velocity, angular \
                   velocity) every `interval` s of simulated time and at the end -> \
                   frames/frame-<ms>.csv, frames/index.csv, frames/shapes.json",

@@ -166,6 +166,7 @@ impl Observer for FrontObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "front",
+        origin: talus_core::origin!(),
         summary: "position of the mass front along X (largest brick-centre X whose trailing \
                   window holds `min_bricks` centres) and its velocity at every output time -> \
                   front.csv",

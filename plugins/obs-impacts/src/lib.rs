@@ -156,6 +156,7 @@ impl Observer for ImpactsObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "impacts",
+        origin: talus_core::origin!(),
         summary: "event log: every sub-contact that ends, with time, point, body pair, support flag \
                   and the energy its pair dissipated since the pair's previous event -> impacts.csv",
         params: PARAMS,

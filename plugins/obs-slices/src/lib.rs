@@ -311,6 +311,7 @@ impl Observer for SlicesObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "slices",
+        origin: talus_core::origin!(),
         summary: "energy dissipated by brick-support / brick-brick friction and normal damping, \
                   cumulated in slices along X by contact point (the paper's Figure 9) -> \
                   slices.csv",

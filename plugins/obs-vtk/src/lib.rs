@@ -148,6 +148,7 @@ impl Observer for VtkObserver {
 talus_core::inventory::submit! {
     ObserverPlugin {
         name: "vtk",
+        origin: talus_core::origin!(),
         summary: "bodies' core polyhedra (world frame, cell data id, speed, radius) every `interval` \
                   -> vtk/bodies-<step>.vtk, bodies.pvd (ParaView series), vtk/supports.vtk",
         params: &[ParamSpec {

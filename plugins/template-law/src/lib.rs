@@ -130,6 +130,7 @@ impl ContactLaw for LinearHysteretic {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "linear-hysteretic",
+        origin: talus_core::origin!(),
         summary: "TEMPLATE law: linear loading kn, unloading kn / e^2 (constant restitution e, \
                   Walton-Braun linear form); tangential spring kt = kt_over_kn kn capped by mu fn",
         params: PARAMS,
