@@ -47,10 +47,9 @@ impl Brick {
 pub fn bricks(rows: &[FrameRow], shapes: &ShapesFile) -> Result<Vec<Brick>, String> {
     let mut out = Vec::with_capacity(rows.len());
     for r in rows {
-        let k = *shapes
-            .body_shape
-            .get(r.id as usize)
-            .ok_or_else(|| format!("body {} has no shape in shapes.json", r.id))?;
+        let (Some(k), Some(mass)) = (shapes.shape_of(r.id), shapes.mass_of(r.id)) else {
+            return Err(format!("body {} has no shape in shapes.json", r.id));
+        };
         let shape = &shapes.shapes[k as usize];
         let core: Vec<[f64; 3]> = shape.vertices.iter().map(|v| r.to_world(v)).collect();
         let (mut min, mut max) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -67,7 +66,7 @@ pub fn bricks(rows: &[FrameRow], shapes: &ShapesFile) -> Result<Vec<Brick>, Stri
             min,
             max,
             core,
-            mass: shapes.body_mass[r.id as usize],
+            mass,
         });
     }
     out.sort_by_key(|b| b.id);

@@ -87,6 +87,7 @@ fn shapes(n: usize) -> ShapesFile {
         format: talus_obs_frames::SHAPES_FORMAT.into(),
         version: 1,
         shapes: vec![brick_shape()],
+        body_id: Vec::new(),
         body_shape: vec![0; n],
         body_mass: vec![MASS; n],
     }

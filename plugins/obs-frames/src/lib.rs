@@ -12,19 +12,17 @@
 //!   faces, sweeping radius), which shape each body has and its mass, so that outlines can be
 //!   drawn and centres of mass weighted.
 //!
-//! `id` is the body's rank among the free bodies in the solver's dense order (the dense index
-//! of [`talus_core::Simulation::entity_of`] with the supports skipped): it stays the same for a
-//! body through a run, including when a support such as the box's gate is removed, as long as
-//! no free body is removed. The first frame is the state at the start of the run (t = 0 for a
-//! run proper); it is written at the first sample, once the solver has laid its bodies out, with
-//! the state recorded at the start. A frame is written whenever the time reaches the next
-//! multiple of `interval`, and a last one at the end of the run.
+//! `id` is the body's [`talus_core::BodyId`]: it names the same body through a run, whatever is
+//! removed, and after a restart from a checkpoint (ids are numbered over supports and free
+//! bodies together, so the free bodies' ids need not start at 0). Rows are in id order. The
+//! first frame is the state at the start of the run (t = 0 for a run proper), written at the
+//! start; a frame is written whenever the time reaches the next multiple of `interval`, and a
+//! last one at the end of the run.
 //!
 //! The reading side ([`list_frames`], [`read_frame`], [`read_shapes`]) is here too, so that the
 //! format has one definition.
 
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
@@ -32,7 +30,7 @@ use talus_core::output::write_atomic;
 use talus_core::params::{Domain, ParamSpec};
 /// The shape format of `shapes.json` (core vertices, faces, free edges, radius).
 pub use talus_core::snapshot::ShapeRecord;
-use talus_core::{Inertia, Material, Pose, Real, ShapeRef, Simulation, Velocity};
+use talus_core::{BodyId, Inertia, Pose, Real, ShapeRef, Simulation, Velocity};
 
 /// Name of the folder of frames inside the run folder.
 pub const FRAMES_DIR: &str = "frames";
@@ -50,7 +48,7 @@ pub const DEFAULT_INTERVAL: Real = 0.1;
 /// The state of one free body in a frame (SI units, world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameRow {
-    /// Rank of the body among the free bodies (see the crate documentation).
+    /// The body's [`talus_core::BodyId`] (see the crate documentation).
     pub id: u32,
     /// Centre of mass (m).
     pub position: [Real; 3],
@@ -108,20 +106,42 @@ fn cross(a: &[Real; 3], b: &[Real; 3]) -> [Real; 3] {
     ]
 }
 
-/// `frames/shapes.json`: the free bodies' shapes, and for each body (by id) its shape and mass.
+/// `frames/shapes.json`: the free bodies' shapes, and for each body its id, shape and mass.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShapesFile {
     /// Always [`SHAPES_FORMAT`].
     pub format: String,
-    /// Format version, 1.
+    /// Format version: 2 (1 had no `body_id`: body `k` had id `k`).
     pub version: u32,
     /// The distinct shapes of the free bodies: core vertices in the body's principal frame (m),
     /// faces, sweeping radius (m).
     pub shapes: Vec<ShapeRecord>,
-    /// Index in `shapes` of each body's shape, by body id.
+    /// The free bodies' ids ([`talus_core::BodyId`]), ascending; `body_shape` and `body_mass`
+    /// are in this order. Empty in version 1.
+    #[serde(default)]
+    pub body_id: Vec<u32>,
+    /// Index in `shapes` of each body's shape, in the order of `body_id`.
     pub body_shape: Vec<u32>,
-    /// Mass of each body (kg), by body id.
+    /// Mass of each body (kg), in the order of `body_id`.
     pub body_mass: Vec<Real>,
+}
+
+impl ShapesFile {
+    /// Position of body `id` in `body_shape` and `body_mass`, if it is listed.
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        if self.body_id.is_empty() {
+            return ((id as usize) < self.body_shape.len()).then_some(id as usize);
+        }
+        self.body_id.binary_search(&id).ok()
+    }
+    /// Index in `shapes` of the shape of body `id`.
+    pub fn shape_of(&self, id: u32) -> Option<u32> {
+        self.index_of(id).and_then(|k| self.body_shape.get(k).copied())
+    }
+    /// Mass of body `id` (kg).
+    pub fn mass_of(&self, id: u32) -> Option<Real> {
+        self.index_of(id).and_then(|k| self.body_mass.get(k).copied())
+    }
 }
 
 /// One frame on disk: its simulated time (s) and file.
@@ -274,14 +294,14 @@ pub fn read_shapes(run_dir: &Path) -> Result<ShapesFile, String> {
             path.display()
         ));
     }
+    let listed = s.body_id.len() == s.body_shape.len() && s.body_id.windows(2).all(|w| w[0] < w[1]);
+    if !(listed || (s.version == 1 && s.body_id.is_empty())) {
+        return Err(format!(
+            "{}: body_id must list one id per body, ascending",
+            path.display()
+        ));
+    }
     Ok(s)
-}
-
-/// The state of one free body before its id is known.
-struct Recorded {
-    shape: ShapeRef,
-    mass: Real,
-    row: FrameRow,
 }
 
 /// Writes frames at a fixed interval of simulated time.
@@ -290,10 +310,6 @@ pub struct FramesObserver {
     dir: Option<PathBuf>,
     /// Index of the next multiple of `interval` at which a frame is due.
     next_k: u64,
-    /// The state at the start, keyed by entity, until the solver's order is known.
-    first: Option<(Real, Vec<(hecs::Entity, Recorded)>)>,
-    /// Whether a sample came (so the solver's dense order is laid out).
-    sampled: bool,
     index: String,
     last_name: Option<String>,
     last_time: Option<Real>,
@@ -312,132 +328,65 @@ impl FramesObserver {
             interval,
             dir: None,
             next_k: 0,
-            first: None,
-            sampled: false,
             index: String::from("time_s,file\n"),
             last_name: None,
             last_time: None,
         })
     }
 
-    /// Every free body now, keyed by entity.
-    fn record(sim: &Simulation) -> Vec<(hecs::Entity, Recorded)> {
+    /// Every free body now, in id order, with its shape and mass.
+    fn record(sim: &Simulation) -> Vec<(FrameRow, ShapeRef, Real)> {
         let world = sim.world();
-        let mut q = world.query::<(hecs::Entity, &Pose, &Velocity, &Inertia, &ShapeRef)>();
-        q.iter()
-            .map(|(e, pose, vel, inertia, shape)| {
+        let mut q = world.query::<(&BodyId, &Pose, &Velocity, &Inertia, &ShapeRef)>();
+        let mut rows: Vec<_> = q
+            .iter()
+            .map(|(id, pose, vel, inertia, shape)| {
                 let o = pose.orientation.quaternion();
                 let p = pose.position;
-                (
-                    e,
-                    Recorded {
-                        shape: *shape,
-                        mass: inertia.mass,
-                        row: FrameRow {
-                            id: 0,
-                            position: [p.x, p.y, p.z],
-                            orientation: [o.w, o.i, o.j, o.k],
-                            velocity: [vel.linear.x, vel.linear.y, vel.linear.z],
-                            angular_velocity: [vel.angular.x, vel.angular.y, vel.angular.z],
-                        },
-                    },
-                )
+                let row = FrameRow {
+                    id: id.0,
+                    position: [p.x, p.y, p.z],
+                    orientation: [o.w, o.i, o.j, o.k],
+                    velocity: [vel.linear.x, vel.linear.y, vel.linear.z],
+                    angular_velocity: [vel.angular.x, vel.angular.y, vel.angular.z],
+                };
+                (row, *shape, inertia.mass)
             })
-            .collect()
-    }
-
-    /// The free bodies' entities in id order: the solver's dense order once a sample came,
-    /// entity order before (a run of no step).
-    fn id_order(&self, sim: &Simulation) -> Vec<hecs::Entity> {
-        let world = sim.world();
-        if self.sampled {
-            // After a synchronisation the solver's order holds exactly the entities with a
-            // pose, a shape and a material.
-            let n = world
-                .query::<(&Pose, &ShapeRef, &Material)>()
-                .iter()
-                .count();
-            (0..n as u32)
-                .map(|i| sim.entity_of(i))
-                .filter(|&e| world.get::<&Inertia>(e).is_ok())
-                .collect()
-        } else {
-            let mut v: Vec<hecs::Entity> = world
-                .query::<(hecs::Entity, &Inertia)>()
-                .iter()
-                .map(|(e, _)| e)
-                .collect();
-            v.sort_by_key(|e| e.to_bits());
-            v
-        }
-    }
-
-    /// Writes the recorded start state with ids, and `shapes.json`.
-    fn flush_first(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let Some((time, recorded)) = self.first.take() else {
-            return Ok(());
-        };
-        let order = self.id_order(sim);
-        let id_of: HashMap<hecs::Entity, u32> = order
-            .iter()
-            .enumerate()
-            .map(|(k, &e)| (e, k as u32))
             .collect();
-        let mut rows = Vec::with_capacity(recorded.len());
-        let mut shape_index: Vec<(ShapeRef, u32)> = Vec::new();
-        let mut shapes = Vec::new();
-        let mut body_shape = vec![0; order.len()];
-        let mut body_mass = vec![0.0; order.len()];
-        for (e, r) in recorded {
-            let Some(&id) = id_of.get(&e) else {
-                continue; // removed in between: not a body of the run any more
-            };
-            let k = match shape_index.iter().find(|(s, _)| *s == r.shape) {
-                Some(&(_, k)) => k,
+        rows.sort_by_key(|r| r.0.id);
+        rows
+    }
+
+    /// Writes `shapes.json` for the free bodies of `recorded`.
+    fn write_shapes(&self, sim: &Simulation, recorded: &[(FrameRow, ShapeRef, Real)]) -> std::io::Result<()> {
+        let mut shape_index: Vec<ShapeRef> = Vec::new();
+        let mut body_shape = Vec::with_capacity(recorded.len());
+        for (_, shape, _) in recorded {
+            let k = match shape_index.iter().position(|s| s == shape) {
+                Some(k) => k,
                 None => {
-                    let k = shapes.len() as u32;
-                    shapes.push(ShapeRecord::of(sim.shape(r.shape)));
-                    shape_index.push((r.shape, k));
-                    k
+                    shape_index.push(*shape);
+                    shape_index.len() - 1
                 }
             };
-            body_shape[id as usize] = k;
-            body_mass[id as usize] = r.mass;
-            rows.push(FrameRow { id, ..r.row });
+            body_shape.push(k as u32);
         }
-        rows.sort_by_key(|r| r.id);
         let file = ShapesFile {
             format: SHAPES_FORMAT.into(),
-            version: 1,
-            shapes,
+            version: 2,
+            shapes: shape_index.iter().map(|&s| ShapeRecord::of(sim.shape(s))).collect(),
+            body_id: recorded.iter().map(|r| r.0.id).collect(),
             body_shape,
-            body_mass,
+            body_mass: recorded.iter().map(|r| r.2).collect(),
         };
         let json = serde_json::to_string(&file).map_err(std::io::Error::other)?;
         let dir = self.dir.clone().unwrap_or_default();
-        write_atomic(&dir.join(SHAPES_FILE), json.as_bytes())?;
-        self.write(time, &rows)
+        write_atomic(&dir.join(SHAPES_FILE), json.as_bytes())
     }
 
     /// Writes the frame of the current state.
     fn write_now(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let order = self.id_order(sim);
-        let world = sim.world();
-        let mut rows = Vec::with_capacity(order.len());
-        for (id, &e) in order.iter().enumerate() {
-            let (Ok(pose), Ok(vel)) = (world.get::<&Pose>(e), world.get::<&Velocity>(e)) else {
-                continue;
-            };
-            let o = pose.orientation.quaternion();
-            let p = pose.position;
-            rows.push(FrameRow {
-                id: id as u32,
-                position: [p.x, p.y, p.z],
-                orientation: [o.w, o.i, o.j, o.k],
-                velocity: [vel.linear.x, vel.linear.y, vel.linear.z],
-                angular_velocity: [vel.angular.x, vel.angular.y, vel.angular.z],
-            });
-        }
+        let rows: Vec<FrameRow> = Self::record(sim).into_iter().map(|r| r.0).collect();
         self.write(sim.time(), &rows)
     }
 
@@ -465,14 +414,15 @@ impl Observer for FramesObserver {
         let dir = out_dir.join(FRAMES_DIR);
         std::fs::create_dir_all(&dir)?;
         self.dir = Some(dir);
-        self.first = Some((sim.time(), Self::record(sim)));
+        let recorded = Self::record(sim);
+        self.write_shapes(sim, &recorded)?;
+        let rows: Vec<FrameRow> = recorded.into_iter().map(|r| r.0).collect();
+        self.write(sim.time(), &rows)?;
         self.next_k = self.next_after(sim.time(), sim.settings().dt);
         Ok(())
     }
 
     fn sample(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        self.sampled = true;
-        self.flush_first(sim)?;
         let dt = sim.settings().dt;
         let t = sim.time();
         if t >= self.next_k as Real * self.interval - 0.5 * dt {
@@ -483,7 +433,6 @@ impl Observer for FramesObserver {
     }
 
     fn finish(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        self.flush_first(sim)?;
         let half = 0.5 * sim.settings().dt;
         if self.last_time.is_none_or(|t| (t - sim.time()).abs() > half) {
             self.write_now(sim)?;
@@ -558,6 +507,27 @@ mod tests {
         // Not normalised on purpose: the length of the vector must not change.
         let r = rotate(&[2.0 * h, 0.0, 0.0, 2.0 * h], &[0.0, 2.0, 0.0]);
         assert!((r[0] + 2.0).abs() < 1e-12 && r[1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn bodies_are_found_by_id_in_either_version() {
+        let mut f = ShapesFile {
+            format: SHAPES_FORMAT.into(),
+            version: 2,
+            shapes: Vec::new(),
+            // Ids 0 and 1 are supports: the free bodies' ids start at 2, with a gap at 4.
+            body_id: vec![2, 3, 5],
+            body_shape: vec![0, 1, 0],
+            body_mass: vec![6e-3, 7e-3, 8e-3],
+        };
+        assert_eq!(f.mass_of(5), Some(8e-3));
+        assert_eq!(f.shape_of(3), Some(1));
+        assert_eq!(f.index_of(4), None);
+        assert_eq!(f.index_of(0), None);
+        // Version 1: body k has id k.
+        (f.version, f.body_id) = (1, Vec::new());
+        assert_eq!(f.mass_of(2), Some(8e-3));
+        assert_eq!(f.index_of(3), None);
     }
 
     #[test]

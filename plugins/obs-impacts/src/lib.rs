@@ -2,20 +2,24 @@
 //!
 //! After every step the observer adds, per body pair, the energy its sub-contacts dissipated in
 //! that step (normal and friction, J). When one of the pair's sub-contacts ends, it logs a row
-//! with the time, the point where the sub-contact was last active, the pair, whether one body is
-//! a support, and the energy **the pair** dissipated since the pair's previous logged event (or
+//! with the time, the point where the sub-contact was last active, the pair (by
+//! [`talus_core::BodyId`], the same through a run and across restarts), whether each body is a
+//! support, and the energy **the pair** dissipated since the pair's previous logged event (or
 //! since its first touch), then restarts the pair's sum. A pair that touches on one point and
 //! parts logs exactly the energy of that impact; a brick resting on several points logs, as each
 //! point ends, the energy of all its points since the last one ended. The logged energies plus
 //! what is still pending in pairs that have not yet ended a sub-contact
 //! ([`ImpactsObserver::pending_dissipation`]) sum to all the energy the contacts dissipated
-//! since the start (the ledger's total), which is what the tests check.
+//! since the start (the ledger's total), which is what the tests check. The sub-contacts of a
+//! removed body or support end with it: their stored energy, which the ledger books as
+//! dissipated at the removal, is logged at the next step.
 //!
-//! Writes `impacts.csv` (columns `time_s, x_m, y_m, z_m, body_i, body_j, with_support,
-//! dissipated_normal_J, dissipated_friction_J`) in the run folder, rewritten atomically at every
-//! output time and at the end. Events whose energy is below `min_energy` (J) are not logged
-//! (their energy is counted in [`ImpactsObserver::dropped_dissipation`]), to keep the log of a
-//! long rest short; with the default 0 every event is logged.
+//! Writes `impacts.csv` (columns `time_s, x_m, y_m, z_m, body_i, body_j, support_i, support_j,
+//! dissipated_normal_J, dissipated_friction_J`; `support_*` is 1 for a support, 0 for a free
+//! body) in the run folder, rewritten atomically at every output time and at the end. Events
+//! whose energy is below `min_energy` (J) are not logged (their energy is counted in
+//! [`ImpactsObserver::dropped_dissipation`]), to keep the log of a long rest short; with the
+//! default 0 every event is logged.
 
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -23,7 +27,7 @@ use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
 use talus_core::output::write_atomic;
 use talus_core::params::{Domain, ParamSpec};
-use talus_core::{Real, Simulation};
+use talus_core::{BodyId, Real, Simulation};
 
 /// Parameter declarations of the `impacts` observer.
 pub const PARAMS: &[ParamSpec] = &[ParamSpec {
@@ -36,7 +40,7 @@ pub const PARAMS: &[ParamSpec] = &[ParamSpec {
 
 /// Header of `impacts.csv`.
 pub const HEADER: &str =
-    "time_s,x_m,y_m,z_m,body_i,body_j,with_support,dissipated_normal_J,dissipated_friction_J\n";
+    "time_s,x_m,y_m,z_m,body_i,body_j,support_i,support_j,dissipated_normal_J,dissipated_friction_J\n";
 
 /// Energy a body pair dissipated since its previous logged event (J).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -51,7 +55,7 @@ pub struct ImpactsObserver {
     min_energy: Real,
     path: Option<PathBuf>,
     csv: String,
-    pending: HashMap<(u32, u32), Pending>,
+    pending: HashMap<(BodyId, BodyId), Pending>,
     events: u64,
     logged: Real,
     dropped: Real,
@@ -130,14 +134,15 @@ impl Observer for ImpactsObserver {
             self.logged += total;
             let _ = writeln!(
                 self.csv,
-                "{:.6},{:.6e},{:.6e},{:.6e},{},{},{},{:.6e},{:.6e}",
+                "{:.6},{:.6e},{:.6e},{:.6e},{},{},{},{},{:.6e},{:.6e}",
                 view.time,
                 c.point.x,
                 c.point.y,
                 c.point.z,
                 c.body_i,
                 c.body_j,
-                u8::from(c.with_support),
+                u8::from(c.support_i),
+                u8::from(c.support_j),
                 done.normal,
                 done.friction
             );
@@ -157,7 +162,7 @@ talus_core::inventory::submit! {
     ObserverPlugin {
         name: "impacts",
         origin: talus_core::origin!(),
-        summary: "event log: every sub-contact that ends, with time, point, body pair, support flag \
+        summary: "event log: every sub-contact that ends, with time, point, body pair (ids), support flags \
                   and the energy its pair dissipated since the pair's previous event -> impacts.csv",
         params: PARAMS,
         build: |p| Ok(Box::new(ImpactsObserver::new(p.get("min_energy")))),

@@ -1,7 +1,8 @@
 //! VTK output for ParaView. Every `interval` of simulated time, `vtk/bodies-<step>.vtk` (legacy
 //! ASCII polydata) holds every free body's core polyhedron in world coordinates (faces as
-//! polygons; a sphere as a vertex) with cell data `id`, `speed` (m/s) and `radius` (m, the
-//! sweeping radius the core is rounded by); `vtk/supports.vtk` holds the supports once; and
+//! polygons; a sphere as a vertex) with cell data `id` (the body's [`talus_core::BodyId`]),
+//! `speed` (m/s) and `radius` (m, the sweeping radius the core is rounded by), bodies in id
+//! order; `vtk/supports.vtk` holds the supports once; and
 //! `bodies.pvd` lists the files with their times, so ParaView opens the whole series at once.
 
 use std::fmt::Write;
@@ -9,7 +10,7 @@ use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
 use talus_core::output::write_atomic;
 use talus_core::params::{Domain, ParamSpec};
-use talus_core::{Inertia, Pose, Real, ShapeRef, Simulation, Support, Velocity};
+use talus_core::{BodyId, Inertia, Pose, Real, ShapeRef, Simulation, Support, Velocity};
 
 /// Writes VTK files at a fixed interval of simulated time.
 #[derive(Debug)]
@@ -93,12 +94,15 @@ impl VtkObserver {
         let (mut id, mut speed, mut radius) = (Vec::new(), Vec::new(), Vec::new());
         let mut q = sim
             .world()
-            .query::<(&Pose, &Velocity, &ShapeRef, &Inertia)>();
-        for (k, (pose, vel, shape, _)) in q.iter().enumerate() {
+            .query::<(&BodyId, &Pose, &Velocity, &ShapeRef, &Inertia)>();
+        // In id order, so that the files of two runs compare line by line.
+        let mut bodies: Vec<_> = q.iter().collect();
+        bodies.sort_by_key(|b| *b.0);
+        for (body, pose, vel, shape, _) in bodies {
             let s = sim.shape(*shape);
             let n = poly.add_shape(s, pose);
             for _ in 0..n {
-                id.push(k as Real);
+                id.push(Real::from(body.0));
                 speed.push(vel.linear.norm());
                 radius.push(s.radius());
             }
