@@ -57,7 +57,7 @@ fn a_second_observer_of_one_name_is_refused_with_both_crates() {
 #[test]
 fn the_start_up_check_reports_both_registries() {
     talus_plugins::link();
-    let e = talus_core::registry::check().unwrap_err();
+    let e = talus_core::check_registries().unwrap_err();
     assert!(
         e.contains("linear-hysteretic") && e.contains("observer `energy`"),
         "{e}"

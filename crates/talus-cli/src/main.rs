@@ -107,7 +107,7 @@ fn main() -> ExitCode {
     talus_plugins::link();
     let cli = Cli::parse();
     // Two plugins of one name stop every command, naming both crates.
-    if let Err(e) = talus_core::registry::check() {
+    if let Err(e) = talus_core::check_registries() {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }

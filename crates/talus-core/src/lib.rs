@@ -5,7 +5,13 @@
 //! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
 //! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
 //! [`observer::ObserverPlugin`] with `inventory::submit!`, its `origin: talus_core::origin!()`
-//! naming the crate, so that two registrations of one name are refused (see [`registry`]).
+//! naming the crate, so that two registrations of one name are refused (see [`registry`] and
+//! [`check_registries`]).
+//!
+//! Files import only those before them: `params`, [`registry`], `energy`, `law`, `components`,
+//! `heap`, `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) ->
+//! [`views`] -> `simulation` (`mod`, `setup`, `queries`) -> [`observer`] ->
+//! `simulation/stepping`, [`driver`], [`snapshot`], [`packing`].
 
 pub mod components;
 pub mod driver;
@@ -19,7 +25,8 @@ pub mod params;
 pub mod registry;
 pub mod simulation;
 pub mod snapshot;
-mod verlet;
+mod solver;
+pub mod views;
 
 pub use components::*;
 pub use energy::{EnergyBudget, EnergyLedger};
@@ -32,3 +39,21 @@ pub use talus_geometry::{Real, Rotation, Vector};
 
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
+
+/// Reads every plugin registry (contact laws, observers) and refuses duplicate names: what the
+/// command line calls at start-up, so that a clash stops every command, not only those that
+/// look the name up. The error names each clashing name with the crates that register it.
+pub fn check_registries() -> Result<(), String> {
+    let errors: Vec<String> = [
+        law::contact_laws().err(),
+        observer::observers().err(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("\n"))
+    }
+}

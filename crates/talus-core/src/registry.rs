@@ -4,7 +4,8 @@
 //! Every registration (`ContactLawPlugin`, `ObserverPlugin`, ...) carries an [`Origin`], written
 //! `origin: talus_core::origin!()` in its `inventory::submit!`; the macro fills in the crate that
 //! expands it. A registry is read once, checked for duplicate names, and cached: a name two
-//! crates register is an error that names both crates, never a silent choice of one.
+//! crates register is an error that names both crates, never a silent choice of one. This file
+//! imports nothing of the crate: every registry uses it.
 
 use std::collections::BTreeMap;
 
@@ -65,23 +66,6 @@ pub fn sorted_unique<T>(
         Ok(by_name.into_values().flatten().collect())
     } else {
         Err(clashes.join("\n"))
-    }
-}
-
-/// Reads every registry of the core and refuses duplicate names: what the command line calls at
-/// start-up, so that a clash stops every command, not only those that look the name up.
-pub fn check() -> Result<(), String> {
-    let mut errors = Vec::new();
-    if let Err(e) = crate::law::contact_laws() {
-        errors.push(e);
-    }
-    if let Err(e) = crate::observer::observers() {
-        errors.push(e);
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors.join("\n"))
     }
 }
 
