@@ -1,7 +1,8 @@
 //! ECS components of bodies, supports and sub-contacts.
 //!
-//! A body is an entity with [`Pose`], [`Velocity`], [`ShapeRef`], [`Material`] and either
-//! [`Inertia`] (a free body, a brick) or [`Support`] (a fixed or driven body: board, wall, gate).
+//! A body is an entity with [`BodyId`], [`Pose`], [`Velocity`], [`ShapeRef`], [`Material`] and
+//! either [`Inertia`] (a free body, a brick) or [`Support`] (a fixed or driven body: board, wall,
+//! gate).
 //! A sub-contact is an entity with [`SubContact`]: a read-only mirror of the solver's contact
 //! table, refreshed at every synchronisation, whose entity lives as long as the sub-contact's
 //! identity does.
@@ -9,6 +10,21 @@
 use crate::{Real, Rotation, Vector};
 use serde::{Deserialize, Serialize};
 use talus_geometry::Candidate;
+
+/// The identity of a body or support: given at spawn, in spawn order, supports and free bodies
+/// numbered together from 0; never changed or reused during a run, whatever is removed, and kept
+/// across restarts (checkpoints write it). Observers name bodies by it in their files; the
+/// solver's dense order, which shifts when a body or support is removed, stays internal.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+pub struct BodyId(pub u32);
+
+impl std::fmt::Display for BodyId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
 
 /// Position of the centre of mass (m) and orientation of the principal frame in the world.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,7 +1,8 @@
 //! The full state of a simulation, for checkpoints and restarts, and for handing a packing to
 //! another DEM code.
 //!
-//! A [`Snapshot`] holds every body and support in the solver's order (shape, material, position,
+//! A [`Snapshot`] holds every body and support in the solver's order (its [`BodyId`] where it
+//! differs from its index in the list, shape, material, position,
 //! orientation quaternion, velocity, angular velocity, mass and principal inertia, last contact
 //! force and torque), the shapes themselves, every active sub-contact with its history, the
 //! dissipation ledger, the time and the step count. Laws, observers and solver settings are not
@@ -40,6 +41,10 @@ pub struct ShapeRecord {
 /// One body or support.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BodyRecord {
+    /// Its [`BodyId`]; absent where it equals the record's index in `bodies` (a run that removed
+    /// nothing yet: ids are given in spawn order, which is the solver's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<u32>,
     /// Support name, `None` for a free body.
     pub support: Option<String>,
     /// Removal time of a support (s).
@@ -160,12 +165,15 @@ impl Simulation {
             .order()
             .iter()
             .zip(s.bodies())
-            .map(|(&e, b)| {
+            .zip(s.ids())
+            .enumerate()
+            .map(|(k, ((&e, b), id))| {
                 let kind = b.kind_in(s.kinds());
                 let support = world.get::<&Support>(e).ok().map(|sp| sp.removed_at);
                 let name = world.get::<&Name>(e).ok().map(|n| n.0.clone());
                 let q = b.rot.quaternion();
                 BodyRecord {
+                    id: (id.0 as usize != k).then_some(id.0),
                     support: support.map(|_| name.unwrap_or_default()),
                     removed_at: support.flatten(),
                     shape: b.shape,
@@ -237,6 +245,14 @@ impl Simulation {
                 return Err("a body refers to a missing shape or material".into());
             }
         }
+        let ids: Vec<BodyId> = (snap.bodies.iter().enumerate())
+            .map(|(k, b)| BodyId(b.id.unwrap_or(k as u32)))
+            .collect();
+        let mut sorted = ids.clone();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("body id {} is given to two bodies", w[0]));
+        }
         let shapes = (snap.shapes.iter())
             .map(ShapeRecord::shape)
             .collect::<Result<Vec<_>, _>>()?;
@@ -273,7 +289,7 @@ impl Simulation {
         for shape in shapes {
             self.add_shape(shape);
         }
-        for b in &snap.bodies {
+        for (b, &id) in snap.bodies.iter().zip(&ids) {
             let q = nalgebra::Quaternion::new(
                 b.orientation[0],
                 b.orientation[1],
@@ -297,10 +313,17 @@ impl Simulation {
             };
             let shape = ShapeRef(base + b.shape);
             let e = match (&b.support, b.mass, b.inertia) {
-                (Some(name), _, _) => {
-                    self.spawn_support(name, shape, b.material, pose, velocity, b.removed_at)
-                }
-                (None, Some(mass), Some(i)) => self.spawn_body(
+                (Some(name), _, _) => self.spawn_support_as(
+                    id,
+                    name,
+                    shape,
+                    b.material,
+                    pose,
+                    velocity,
+                    b.removed_at,
+                ),
+                (None, Some(mass), Some(i)) => self.spawn_body_as(
+                    id,
                     shape,
                     b.material,
                     pose,

@@ -10,9 +10,9 @@
 //! Each step's dissipation of a sub-contact is booked in the slice holding its contact point's
 //! X (world frame, m). The slices cover `[x_min, x_max)`; what happens below `x_min` or at and
 //! above `x_max` is booked in two extra rows, so that the rows sum to everything the sub-contacts
-//! dissipated. (The only dissipation the rows do not see is the elastic energy still stored in
-//! the contacts of a support when it is removed, which the ledger books as dissipated at that
-//! instant, outside any step.)
+//! dissipated, which is the ledger's total: the elastic energy still stored in the contacts of a
+//! support when it is removed, which the ledger books as dissipated at that instant, comes in
+//! the next step's views as sub-contacts that end, at their last point.
 //!
 //! Writes `slices.csv` in the run folder at every output time, atomically:
 //! `x_min_m,x_max_m,brick_support_friction_J,brick_brick_friction_J,brick_brick_normal_J,
@@ -287,7 +287,7 @@ impl Observer for SlicesObserver {
                 if c.dissipated_normal != 0.0 || c.dissipated_friction != 0.0 {
                     t.add(
                         c.point.x,
-                        c.with_support,
+                        c.with_support(),
                         c.dissipated_normal,
                         c.dissipated_friction,
                     );

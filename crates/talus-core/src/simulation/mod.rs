@@ -110,6 +110,16 @@ pub(crate) struct Solver {
     class_law: Vec<Option<u16>>,
     /// Entity of each dense body index.
     order: Vec<Entity>,
+    /// [`BodyId`] of each dense body index, laid out with `order`.
+    ids: Vec<BodyId>,
+    /// Dense index of each [`BodyId`] (`u32::MAX`: not laid out), laid out with `order`.
+    dense_of: Vec<u32>,
+    /// Entity of each [`BodyId`] given so far (`None` once removed): kept at every spawn and
+    /// removal, so that bodies are found by id before the first step too.
+    by_id: Vec<Option<Entity>>,
+    /// Views of the sub-contacts dropped with their pair since the last step's observers ran
+    /// (a body or support removed): the energy they held is booked as dissipated.
+    dropped: Vec<crate::views::SubContactView>,
     bodies: Vec<BodyState>,
     feats: Features,
     table: ContactTable,
@@ -182,6 +192,10 @@ impl Simulation {
                 materials,
                 laws: Vec::new(),
                 order: Vec::new(),
+                ids: Vec::new(),
+                dense_of: Vec::new(),
+                by_id: Vec::new(),
+                dropped: Vec::new(),
                 bodies: Vec::new(),
                 feats: Features::default(),
                 table: ContactTable::default(),
@@ -240,6 +254,38 @@ impl Solver {
         &self.table
     }
 
+    /// [`BodyId`] of each body, in dense order.
+    pub(crate) fn ids(&self) -> &[BodyId] {
+        &self.ids
+    }
+
+    /// The dense index -> identity table, for observers' views.
+    pub(crate) fn identities(&self) -> crate::views::Identities<'_> {
+        crate::views::Identities {
+            ids: &self.ids,
+            dense_of: &self.dense_of,
+            bodies: &self.bodies,
+            kinds: &self.kinds,
+        }
+    }
+
+    /// Turns the sub-contacts the table dropped into views, numbered as the bodies are now
+    /// (before a renumbering: with the bodies that held them).
+    pub(crate) fn take_dropped(&mut self) {
+        if self.table.dropped.is_empty() {
+            return;
+        }
+        let ids = crate::views::Identities {
+            ids: &self.ids,
+            dense_of: &self.dense_of,
+            bodies: &self.bodies,
+            kinds: &self.kinds,
+        };
+        self.dropped
+            .extend(self.table.dropped.iter().map(|d| ids.dropped_view(d)));
+        self.table.dropped.clear();
+    }
+
     /// Marks both list levels for a fresh listing at the next step.
     pub(crate) fn invalidate_lists(&mut self) {
         self.list_valid = false;
@@ -259,6 +305,9 @@ impl Solver {
         self.steps = steps;
         (self.time_origin, self.step_origin) = (time, steps);
         self.ledger = ledger;
+        // What clearing the old bodies dropped belongs to the old run.
+        self.table.dropped.clear();
+        self.dropped.clear();
         self.table.inject(
             records,
             &self.bodies,

@@ -29,9 +29,16 @@ impl Simulation {
         &self.solver.ledger
     }
 
-    /// Entity of the body with dense index `i` (as in observer views), after a synchronisation.
-    pub fn entity_of(&self, i: u32) -> Entity {
-        self.solver.order[i as usize]
+    /// Entity of body or support `id` (as observer views name them), if it is in the world:
+    /// at any time, before the first step too.
+    pub fn entity_of(&self, id: BodyId) -> Option<Entity> {
+        let e = (*self.solver.by_id.get(id.0 as usize)?)?;
+        self.world.contains(e).then_some(e)
+    }
+
+    /// The [`BodyId`] of entity `e`, if it is a body or support.
+    pub fn body_id(&self, e: Entity) -> Option<BodyId> {
+        self.world.get::<&BodyId>(e).ok().map(|id| *id)
     }
 
     /// Number of Verlet-list rebuilds so far.

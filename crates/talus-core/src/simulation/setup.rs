@@ -24,7 +24,7 @@ impl Simulation {
     /// grows by doubling).
     pub fn reserve_bodies(&mut self, n: u32) {
         self.world
-            .reserve::<(Pose, Velocity, Inertia, ShapeRef, Material, ContactForce)>(n);
+            .reserve::<(Pose, Velocity, Inertia, ShapeRef, Material, ContactForce, BodyId)>(n);
     }
 
     /// Starts from an empty world, its storage released (a restore replaces every entity). The
@@ -35,11 +35,29 @@ impl Simulation {
         // Handles of the old world mean nothing in the new one.
         s.despawn.clear();
         s.spawned.clear();
+        s.by_id.clear();
         s.structure_dirty = true;
         self.world = hecs::World::new();
     }
 
-    /// Spawns a free body (a brick) and returns its entity.
+    /// The next unused [`BodyId`].
+    fn fresh_id(&self) -> BodyId {
+        BodyId(self.solver.by_id.len() as u32)
+    }
+
+    /// Records that `id` names `e` from now on.
+    fn register(&mut self, id: BodyId, e: Entity) {
+        let by_id = &mut self.solver.by_id;
+        let k = id.0 as usize;
+        if k >= by_id.len() {
+            by_id.resize(k + 1, None);
+        }
+        by_id[k] = Some(e);
+        self.solver.spawned.push(e);
+        self.solver.structure_dirty = true;
+    }
+
+    /// Spawns a free body (a brick) and returns its entity; its [`BodyId`] is the next unused.
     pub fn spawn_body(
         &mut self,
         shape: ShapeRef,
@@ -48,7 +66,19 @@ impl Simulation {
         velocity: Velocity,
         inertia: Inertia,
     ) -> Entity {
-        self.solver.structure_dirty = true;
+        self.spawn_body_as(self.fresh_id(), shape, material, pose, velocity, inertia)
+    }
+
+    /// [`Simulation::spawn_body`] with a given id (a restart's), which must be unused.
+    pub(crate) fn spawn_body_as(
+        &mut self,
+        id: BodyId,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        inertia: Inertia,
+    ) -> Entity {
         let e = self.world.spawn((
             pose,
             velocity,
@@ -56,8 +86,9 @@ impl Simulation {
             shape,
             Material(material),
             ContactForce::default(),
+            id,
         ));
-        self.solver.spawned.push(e);
+        self.register(id, e);
         e
     }
 
@@ -72,7 +103,21 @@ impl Simulation {
         velocity: Velocity,
         removed_at: Option<Real>,
     ) -> Entity {
-        self.solver.structure_dirty = true;
+        let id = self.fresh_id();
+        self.spawn_support_as(id, name, shape, material, pose, velocity, removed_at)
+    }
+
+    /// [`Simulation::spawn_support`] with a given id (a restart's), which must be unused.
+    pub(crate) fn spawn_support_as(
+        &mut self,
+        id: BodyId,
+        name: &str,
+        shape: ShapeRef,
+        material: u16,
+        pose: Pose,
+        velocity: Velocity,
+        removed_at: Option<Real>,
+    ) -> Entity {
         let e = self.world.spawn((
             pose,
             velocity,
@@ -81,15 +126,21 @@ impl Simulation {
             shape,
             Material(material),
             ContactForce::default(),
+            id,
         ));
-        self.solver.spawned.push(e);
+        self.register(id, e);
         e
     }
 
     /// Removes a body or support now; its sub-contacts end and their stored energy is booked as
-    /// dissipated.
+    /// dissipated (observers see them end at the next step). Its id is not given again.
     pub fn remove(&mut self, e: Entity) -> bool {
         self.solver.structure_dirty = true;
+        if let Ok(id) = self.world.get::<&BodyId>(e).map(|id| *id) {
+            if let Some(slot) = self.solver.by_id.get_mut(id.0 as usize) {
+                *slot = None;
+            }
+        }
         self.world.despawn(e).is_ok()
     }
 

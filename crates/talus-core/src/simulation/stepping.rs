@@ -44,12 +44,16 @@ impl Simulation {
                     time: self.solver.time,
                     dt: self.solver.settings.dt,
                     table: &self.solver.table,
-                    bodies: &self.solver.bodies,
+                    identities: self.solver.identities(),
+                    dropped: &self.solver.dropped,
                 };
                 for &k in &every {
                     observers[k].after_step(&view);
                 }
                 self.solver.times.observers += t0.elapsed();
+            }
+            if !self.solver.dropped.is_empty() {
+                self.solver.dropped.clear();
             }
         }
         self.scatter();
@@ -117,6 +121,7 @@ impl Simulation {
                 }
             }
             s.table.renumber(&map, &mut s.ledger, &mut s.despawn);
+            s.take_dropped(); // named with the bodies that held them, before they go
             s.table.invalidate();
             // Bodies that share material and mass properties share a kind.
             let mut index = std::collections::BTreeMap::new();
@@ -129,6 +134,26 @@ impl Simulation {
                     (s.kinds.len() - 1) as u32
                 });
                 s.bodies.push(b);
+            }
+            // The dense index -> id table (a body spawned through the world directly gets the
+            // next unused id here).
+            s.ids.clear();
+            for &e in &order {
+                let id = match self.world.get::<&BodyId>(e).map(|id| *id) {
+                    Ok(id) => id,
+                    Err(_) => {
+                        let id = BodyId(s.by_id.len() as u32);
+                        s.by_id.push(Some(e));
+                        let _ = self.world.insert_one(e, id);
+                        id
+                    }
+                };
+                s.ids.push(id);
+            }
+            s.dense_of.clear();
+            s.dense_of.resize(s.by_id.len(), u32::MAX);
+            for (k, id) in s.ids.iter().enumerate() {
+                s.dense_of[id.0 as usize] = k as u32;
             }
             s.order = order;
             s.feats = Features::layout(&s.bodies, &s.shapes);
@@ -292,6 +317,7 @@ impl Simulation {
             );
             s.list_valid = true;
             s.rebuilds += 1;
+            s.take_dropped();
             s.motion_centre = Vector::zeros(); // displacements count from here again
         }
         let t2 = Instant::now();

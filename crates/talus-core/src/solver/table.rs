@@ -42,6 +42,25 @@ pub(crate) struct ContactTable {
     pub chunk_energy: Vec<[Real; 2]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
+    /// Sub-contacts dropped with their pair (a body removed, or the pair left the list) since
+    /// the simulation last took them: their stored energy went to the ledger as dissipated.
+    pub dropped: Vec<Dropped>,
+}
+
+/// A sub-contact dropped with its pair, in the body numbering of the moment it was dropped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Dropped {
+    /// Dense indices of the pair's bodies.
+    pub i: u32,
+    pub j: u32,
+    /// Material class.
+    pub class: u16,
+    /// Last contact point (m).
+    pub point: Vector,
+    /// Last normal force (N).
+    pub normal_force: Real,
+    /// Elastic energy it held, normal and tangential (J): booked as dissipated.
+    pub stored: [Real; 2],
 }
 
 /// The blocks taken off the pair list while it is reordered: a pair's `near` is then a global
@@ -255,7 +274,7 @@ impl ContactTable {
             while next.next_if(|&k| k < (p.i, p.j)).is_some() {}
             let keep = next.next_if_eq(&(p.i, p.j)).is_some();
             if !keep {
-                drop_pair(p, old.slots(p), ledger, despawn);
+                drop_pair(p, old.slots(p), ledger, despawn, &mut self.dropped);
             }
             keep
         });
@@ -338,7 +357,7 @@ impl ContactTable {
                     true
                 }
                 _ => {
-                    drop_pair(p, old.slots(p), ledger, despawn);
+                    drop_pair(p, old.slots(p), ledger, despawn, &mut self.dropped);
                     false
                 }
             });
@@ -498,8 +517,25 @@ impl ContactTable {
     }
 }
 /// Books what a dropped pair's histories still store as dissipated and collects their entities.
-fn drop_pair(p: &Pair, slots: &[Slot], ledger: &mut EnergyLedger, despawn: &mut Vec<hecs::Entity>) {
+fn drop_pair(
+    p: &Pair,
+    slots: &[Slot],
+    ledger: &mut EnergyLedger,
+    despawn: &mut Vec<hecs::Entity>,
+    dropped: &mut Vec<Dropped>,
+) {
     for s in slots {
+        let stored = [s.state.stored_normal, s.state.stored_tangential];
+        if s.active() || stored != [0.0; 2] {
+            dropped.push(Dropped {
+                i: p.i,
+                j: p.j,
+                class: p.class,
+                point: s.point,
+                normal_force: s.state.normal_force,
+                stored,
+            });
+        }
         ledger.add(
             p.class as usize,
             crate::energy::Mechanism::Normal,
