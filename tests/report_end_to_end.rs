@@ -163,7 +163,13 @@ fn a_small_avalanche_is_measured_and_reported() {
     let shapes = talus_obs_frames::read_shapes(&dir).unwrap();
     let pe = |rows: &[talus_obs_frames::FrameRow]| -> f64 {
         rows.iter()
-            .map(|r| shapes.mass_of(r.id).expect("every body of a frame has a mass") * 9.81 * r.position[1])
+            .map(|r| {
+                shapes
+                    .mass_of(r.id)
+                    .expect("every body of a frame has a mass")
+                    * 9.81
+                    * r.position[1]
+            })
             .sum()
     };
     let n = energy.len() - 1;

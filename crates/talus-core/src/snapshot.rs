@@ -313,15 +313,9 @@ impl Simulation {
             };
             let shape = ShapeRef(base + b.shape);
             let e = match (&b.support, b.mass, b.inertia) {
-                (Some(name), _, _) => self.spawn_support_as(
-                    id,
-                    name,
-                    shape,
-                    b.material,
-                    pose,
-                    velocity,
-                    b.removed_at,
-                ),
+                (Some(name), _, _) => {
+                    self.spawn_support_as(id, name, shape, b.material, pose, velocity, b.removed_at)
+                }
                 (None, Some(mass), Some(i)) => self.spawn_body_as(
                     id,
                     shape,

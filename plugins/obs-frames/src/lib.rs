@@ -136,11 +136,13 @@ impl ShapesFile {
     }
     /// Index in `shapes` of the shape of body `id`.
     pub fn shape_of(&self, id: u32) -> Option<u32> {
-        self.index_of(id).and_then(|k| self.body_shape.get(k).copied())
+        self.index_of(id)
+            .and_then(|k| self.body_shape.get(k).copied())
     }
     /// Mass of body `id` (kg).
     pub fn mass_of(&self, id: u32) -> Option<Real> {
-        self.index_of(id).and_then(|k| self.body_mass.get(k).copied())
+        self.index_of(id)
+            .and_then(|k| self.body_mass.get(k).copied())
     }
 }
 
@@ -358,7 +360,11 @@ impl FramesObserver {
     }
 
     /// Writes `shapes.json` for the free bodies of `recorded`.
-    fn write_shapes(&self, sim: &Simulation, recorded: &[(FrameRow, ShapeRef, Real)]) -> std::io::Result<()> {
+    fn write_shapes(
+        &self,
+        sim: &Simulation,
+        recorded: &[(FrameRow, ShapeRef, Real)],
+    ) -> std::io::Result<()> {
         let mut shape_index: Vec<ShapeRef> = Vec::new();
         let mut body_shape = Vec::with_capacity(recorded.len());
         for (_, shape, _) in recorded {
@@ -374,7 +380,10 @@ impl FramesObserver {
         let file = ShapesFile {
             format: SHAPES_FORMAT.into(),
             version: 2,
-            shapes: shape_index.iter().map(|&s| ShapeRecord::of(sim.shape(s))).collect(),
+            shapes: shape_index
+                .iter()
+                .map(|&s| ShapeRecord::of(sim.shape(s)))
+                .collect(),
             body_id: recorded.iter().map(|r| r.0.id).collect(),
             body_shape,
             body_mass: recorded.iter().map(|r| r.2).collect(),

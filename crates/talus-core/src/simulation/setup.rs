@@ -23,8 +23,15 @@ impl Simulation {
     /// Makes room in the world for `n` more free bodies at once (the world's storage otherwise
     /// grows by doubling).
     pub fn reserve_bodies(&mut self, n: u32) {
-        self.world
-            .reserve::<(Pose, Velocity, Inertia, ShapeRef, Material, ContactForce, BodyId)>(n);
+        self.world.reserve::<(
+            Pose,
+            Velocity,
+            Inertia,
+            ShapeRef,
+            Material,
+            ContactForce,
+            BodyId,
+        )>(n);
     }
 
     /// Starts from an empty world, its storage released (a restore replaces every entity). The
