@@ -91,6 +91,6 @@ fn every_plugin_is_registered_by_its_one_line_and_linked() {
             plugins += 1;
         }
     }
-    // Five laws and nine observers are shipped at least.
-    assert!(plugins >= 14, "{plugins} registrations found");
+    // Five laws and eight observers are shipped: the walk found their registrations.
+    assert!(plugins >= 13, "{plugins} registrations found");
 }

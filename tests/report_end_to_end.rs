@@ -42,7 +42,8 @@ fn a_small_avalanche_is_measured_and_reported() {
     let first = talus_obs_frames::read_frame(&frames[0].path).unwrap();
     let last = talus_obs_frames::read_frame(&frames[8].path).unwrap();
     assert_eq!(first.len(), 108);
-    assert!(first.iter().enumerate().all(|(k, r)| r.id == k as u32));
+    // Ids in spawn order: the scenario's two supports (slope 0, floor 1), then the bricks.
+    assert!(first.iter().enumerate().all(|(k, r)| r.id == 2 + k as u32));
     // The first frame is the lattice at rest: the first site at the scenario's origin.
     assert!(
         (first[0].position[0] + 0.196576).abs() < 1e-6,
