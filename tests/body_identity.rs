@@ -8,6 +8,10 @@
 //! - A run restarted from the checkpoint at t = 0.3 s writes the same ids for the same bodies:
 //!   identical frames, the same impact events, and per-body energies that continue the first
 //!   run's.
+//! - In-process: every body is found by id before the first step, the removed gate's id names
+//!   nothing and is not given again, and a restore keeps the ids.
+
+mod common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -171,4 +175,59 @@ fn body_ids_hold_through_a_gate_removal_and_a_restart() {
             );
         }
     }
+}
+
+/// Ids found in-process: every body by id before the first step, the removed gate's id gone
+/// (and never given again), the same ids after a restore.
+#[test]
+fn bodies_are_found_by_id_before_the_first_step_and_after_a_restore() {
+    use talus_core::{BodyId, Name, Pose, Support};
+    let mut built = common::build("gate-release.ron", &[]);
+    let sim = &mut built.sim;
+    // Before any step (as when `Observer::start` runs): all 14 by id, the gate under id 1.
+    for id in 0..14 {
+        let e = sim
+            .entity_of(BodyId(id))
+            .expect("every id is found before a step");
+        assert_eq!(sim.body_id(e), Some(BodyId(id)));
+        assert_eq!(
+            sim.world().get::<&Support>(e).is_ok(),
+            id <= GATE,
+            "id {id}"
+        );
+    }
+    let gate = sim.entity_of(BodyId(GATE)).expect("gate");
+    assert_eq!(sim.world().get::<&Name>(gate).unwrap().0, "gate");
+    // Past the removal at 0.2 s: the gate's id names nothing, the others are unchanged.
+    sim.advance(20_100, &mut []);
+    assert!(sim.entity_of(BodyId(GATE)).is_none());
+    let position = |sim: &talus_core::Simulation, id: u32| {
+        let e = sim.entity_of(BodyId(id)).expect("still there");
+        sim.world().get::<&Pose>(e).unwrap().position
+    };
+    let before: Vec<_> = BRICKS.map(|id| position(sim, id)).collect();
+    // Restored into a fresh build of the scenario, the same ids name the same bodies.
+    let snap = sim.snapshot();
+    let mut again = common::build("gate-release.ron", &[]);
+    again.sim.restore(&snap).expect("restores");
+    assert!(again.sim.entity_of(BodyId(GATE)).is_none());
+    let after: Vec<_> = BRICKS.map(|id| position(&again.sim, id)).collect();
+    assert_eq!(before, after, "the same state under the same ids");
+    // A body spawned after the restore gets a new id, not the gate's.
+    let e = again.sim.entity_of(BodyId(2)).unwrap();
+    let (shape, material, inertia) = {
+        let w = again.sim.world();
+        let shape = *w.get::<&talus_core::ShapeRef>(e).unwrap();
+        let material = w.get::<&talus_core::Material>(e).unwrap().0;
+        let inertia = *w.get::<&talus_core::Inertia>(e).unwrap();
+        (shape, material, inertia)
+    };
+    let pose = Pose {
+        position: talus_core::Vector::new(0.3, 0.1, 0.0),
+        orientation: talus_core::Rotation::identity(),
+    };
+    let new = again
+        .sim
+        .spawn_body(shape, material, pose, Default::default(), inertia);
+    assert_eq!(again.sim.body_id(new), Some(BodyId(14)));
 }
