@@ -126,8 +126,9 @@ fn same_shape(a: &ShapeRecord, b: &ShapeRecord) -> bool {
             .all(|(p, q)| p.iter().zip(q).all(|(x, y)| (x - y).abs() <= 1e-9 * scale))
 }
 
-/// Checks that `snap` belongs to the scenario `sim` was built from: the same materials, the same
-/// supports (by name), as many free bodies, and shapes the simulation knows. A simulation without
+/// Checks that `snap` belongs to the scenario `sim` was built from: the same materials, supports
+/// the scenario has (by name; some may have been removed), as many free bodies, and shapes the
+/// simulation knows. A simulation without
 /// any body (built only to receive a snapshot) accepts any.
 pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
     if snap.materials != sim.materials() {
@@ -154,16 +155,17 @@ pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
              checkpoint of another scenario"
         ));
     }
-    let mut theirs: Vec<String> = snap
+    // Supports removed before the checkpoint (a gate) are missing from it; any other is the
+    // scenario's.
+    let theirs: Vec<String> = snap
         .bodies
         .iter()
         .filter_map(|b| b.support.clone())
         .collect();
-    supports.sort();
-    theirs.sort();
-    if supports != theirs {
+    if let Some(unknown) = theirs.iter().find(|n| !supports.contains(n)) {
+        supports.sort();
         return Err(format!(
-            "the checkpoint's supports {theirs:?} differ from the scenario's {supports:?}"
+            "the checkpoint's support `{unknown}` is not one of the scenario's {supports:?}"
         ));
     }
     let known: Vec<ShapeRecord> = {
