@@ -330,8 +330,8 @@ impl Space {
     /// The space of `options.law`: every declared parameter is searched over its range unless
     /// fixed; a parameter with neither a default range nor a given one is an error.
     pub fn new(options: &Options) -> Result<Space, String> {
-        let plugin = talus_core::law::find_law(&options.law)?;
-        let names: Vec<&str> = plugin.params.iter().map(|p| p.name).collect();
+        let params = talus_core::law::find_law(&options.law)?.params()?;
+        let names: Vec<&str> = params.iter().map(|p| p.name).collect();
         for n in options
             .fixed
             .keys()
@@ -348,7 +348,7 @@ impl Space {
         }
         let mut free = Vec::new();
         let mut fixed = BTreeMap::new();
-        for p in plugin.params {
+        for p in &params {
             if let Some(&v) = options.fixed.get(p.name) {
                 if !p.domain.contains(v) {
                     return Err(format!(

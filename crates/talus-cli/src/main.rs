@@ -241,14 +241,36 @@ fn check(path: &Path) -> ExitCode {
 /// The text of `talus plugins`.
 fn plugins_text() -> String {
     use talus_core::params::describe;
-    let mut s = String::from("Contact laws:\n");
+    use talus_core::parts::{parts, Slot};
+    let one_line = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut s = String::from("Contact laws (named compositions of parts; `law: \"name\"`):\n");
     for p in talus_core::law::contact_laws() {
+        let spec = p.spec();
+        let composed: Vec<String> = spec
+            .slots()
+            .iter()
+            .map(|(slot, name)| format!("{} `{name}`", slot.name()))
+            .collect();
         s += &format!(
-            "  {} - {}\n{}",
+            "  {} - {}\n    parts: {}\n{}",
             p.name,
-            p.summary.split_whitespace().collect::<Vec<_>>().join(" "),
-            describe(p.params)
+            one_line(p.summary),
+            composed.join(", "),
+            describe(&p.params().unwrap_or_else(|e| panic!("law `{}`: {e}", p.name)))
         );
+    }
+    s += "Contact-model parts (`model: (normal: \"...\", tangential: \"...\", rolling: \"...\")`, \
+          one flat `params` map: a name declared by several parts with the same meaning feeds \
+          them all, an ambiguous one goes inside `slot: (...)`):\n";
+    s += "  R* (the reduced radius of curvature of hertz, mindlin and the rolling parts): a \
+          vertex or an edge has the shape's sweeping radius, a face none (flat); vertex-face \
+          R* = r, vertex-vertex, vertex-edge and edge-edge r_i r_j / (r_i + r_j)\n";
+    for slot in Slot::ALL {
+        let list = parts(slot);
+        s += &format!("  {} parts:{}\n", slot.name(), if list.is_empty() { " none yet" } else { "" });
+        for p in list {
+            s += &format!("    {} - {}\n{}", p.name, one_line(p.summary), describe(p.params));
+        }
     }
     s += "Observers:\n";
     for p in talus_core::observer::observers() {

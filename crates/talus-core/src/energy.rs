@@ -1,7 +1,7 @@
 //! The energy budget: where the initial potential energy went.
 //!
 //! At every step the solver adds each sub-contact's dissipation to a ledger indexed by the pair of
-//! materials in contact and by mechanism (normal, friction). The [`EnergyBudget`] of a moment is
+//! materials in contact and by mechanism (normal, friction, rolling). The [`EnergyBudget`] of a moment is
 //! the potential and kinetic energy of the bodies, the elastic energy stored in the contacts, and
 //! the ledger's totals; with a consistent law and integrator their sum stays constant.
 
@@ -15,6 +15,8 @@ pub enum Mechanism {
     Normal = 0,
     /// Work lost by Coulomb sliding (and tangential springs released when a contact opens).
     Friction = 1,
+    /// Work lost by rolling resistance (and rolling springs released when a contact opens).
+    Rolling = 2,
 }
 
 /// Cumulative dissipated energy (J) per unordered pair of materials and per mechanism.
@@ -23,6 +25,10 @@ pub struct EnergyLedger {
     materials: usize,
     /// Row-major `materials x materials`, only `a <= b` used; each entry [normal, friction].
     dissipated: Vec<[Real; 2]>,
+    /// Rolling dissipation per class, in the same order; empty until a rolling part books
+    /// something (checkpoints written before rolling parts existed have none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    rolling: Vec<Real>,
 }
 
 impl EnergyLedger {
@@ -31,6 +37,7 @@ impl EnergyLedger {
         EnergyLedger {
             materials,
             dissipated: vec![[0.0; 2]; materials * materials],
+            rolling: Vec::new(),
         }
     }
 
@@ -47,25 +54,57 @@ impl EnergyLedger {
 
     /// Adds `joules` dissipated by `mechanism` in class `class`.
     pub fn add(&mut self, class: usize, mechanism: Mechanism, joules: Real) {
-        self.dissipated[class][mechanism as usize] += joules;
+        match mechanism {
+            Mechanism::Rolling => {
+                if joules != 0.0 {
+                    self.rolling_mut()[class] += joules;
+                }
+            }
+            _ => self.dissipated[class][mechanism as usize] += joules,
+        }
     }
 
-    /// Adds a per-class table of [normal, friction] increments, in class order.
-    pub fn add_all(&mut self, increments: &[[Real; 2]]) {
+    /// The rolling column, made as long as the others.
+    fn rolling_mut(&mut self) -> &mut [Real] {
+        self.rolling.resize(self.dissipated.len(), 0.0);
+        &mut self.rolling
+    }
+
+    /// Adds a per-class table of [normal, friction, rolling] increments, in class order.
+    pub fn add_all(&mut self, increments: &[[Real; 3]]) {
         for (d, inc) in self.dissipated.iter_mut().zip(increments) {
             d[0] += inc[0];
             d[1] += inc[1];
+        }
+        if increments.iter().any(|inc| inc[2] != 0.0) {
+            for (r, inc) in self.rolling_mut().iter_mut().zip(increments) {
+                *r += inc[2];
+            }
         }
     }
 
     /// Dissipated energy (J) of the unordered material pair `(a, b)` by `mechanism`.
     pub fn dissipated(&self, a: u16, b: u16, mechanism: Mechanism) -> Real {
-        self.dissipated[self.class(a, b)][mechanism as usize]
+        let class = self.class(a, b);
+        match mechanism {
+            Mechanism::Rolling => self.rolling.get(class).copied().unwrap_or(0.0),
+            _ => self.dissipated[class][mechanism as usize],
+        }
+    }
+
+    /// Whether any rolling dissipation was booked.
+    pub fn has_rolling(&self) -> bool {
+        !self.rolling.is_empty()
     }
 
     /// Total dissipated energy (J).
     pub fn total(&self) -> Real {
-        self.dissipated.iter().map(|d| d[0] + d[1]).sum()
+        let sliding: Real = self.dissipated.iter().map(|d| d[0] + d[1]).sum();
+        if self.rolling.is_empty() {
+            sliding
+        } else {
+            sliding + self.rolling.iter().sum::<Real>()
+        }
     }
 
     /// Number of materials.
@@ -83,6 +122,20 @@ pub struct PairDissipation {
     pub normal: Real,
     /// Dissipated by friction (J).
     pub friction: Real,
+    /// Dissipated by rolling resistance (J); `None` (and not written) where the pair's law has
+    /// no rolling part and nothing was booked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rolling: Option<Real>,
+}
+
+impl PairDissipation {
+    /// Everything this pair dissipated (J).
+    pub fn total(&self) -> Real {
+        match self.rolling {
+            Some(r) => self.normal + self.friction + r,
+            None => self.normal + self.friction,
+        }
+    }
 }
 
 /// The energy budget of the system at one moment (J, time in s).
@@ -96,7 +149,7 @@ pub struct EnergyBudget {
     pub kinetic: [Real; 3],
     /// Rotational kinetic energy (J).
     pub kinetic_rotation: Real,
-    /// Elastic energy stored in the active sub-contacts (J).
+    /// Elastic energy stored in the active sub-contacts (J): normal, tangential and rolling.
     pub stored_elastic: Real,
     /// Cumulative dissipation per material pair (J).
     pub dissipation: Vec<PairDissipation>,
@@ -105,7 +158,7 @@ pub struct EnergyBudget {
 impl EnergyBudget {
     /// Total dissipated energy (J).
     pub fn dissipated(&self) -> Real {
-        self.dissipation.iter().map(|d| d.normal + d.friction).sum()
+        self.dissipation.iter().map(PairDissipation::total).sum()
     }
     /// Potential + kinetic + stored + dissipated (J): constant when the budget closes.
     pub fn total(&self) -> Real {

@@ -4,10 +4,14 @@
 //! relative velocity with the sub-contact's [`ContactState`] (zero when the identity is new); the
 //! law updates the state and returns the force and the energy it moved in this step. The solver
 //! itself books the energy of sub-contacts that end (see [`crate::energy`]).
+//!
+//! Laws are usually compositions of parts (normal, tangential, rolling, twisting), see
+//! [`crate::parts`] and [`crate::model`].
 
-use crate::params::{ParamSpec, Params};
 use crate::{Real, Vector};
 use serde::{Deserialize, Serialize};
+
+pub use crate::model::{build_law, contact_laws, find_law, ContactLawPlugin};
 
 /// The kinematics of one sub-contact at the current step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,17 +27,30 @@ pub struct ContactKinematics {
     pub dt: Real,
     /// Effective mass `m_i m_j / (m_i + m_j)` of the pair (kg); a support counts as infinitely heavy.
     pub effective_mass: Real,
-    /// Sweeping radii of the two features (m): the local radii of curvature at the point.
+    /// Radii of curvature of the two features at the point (m): the sweeping radius of the
+    /// shape for a vertex or an edge of a sphero-polyhedron, `Real::INFINITY` for a face (flat).
+    /// See [`ContactKinematics::effective_radius`].
     pub radii: [Real; 2],
     /// Factor on the stiffnesses: 1 (the paper's model, full stiffness at every point) or
     /// 1/N to share it among the N active points of this body pair at the previous step.
     pub stiffness_share: Real,
+    /// Angular velocity of body `i` minus that of body `j` (rad/s, world frame), at mid-step
+    /// like `relative_velocity`: the relative rotation over this step is this times `dt`.
+    pub relative_angular_velocity: Vector,
+    /// Branch vectors (m): the contact point minus the centre of mass of body `i`, of body `j`.
+    pub branches: [Vector; 2],
+    /// Effective rotational inertia of the pair (kg m^2): `1 / (1/I_i + 1/I_j)` with each body's
+    /// smallest principal moment (a support counts as infinitely heavy). What a rolling part
+    /// needs to keep a moment from reversing the relative rotation within one step; 0 when the
+    /// solver does not compute it (the pair's model has no rolling or twisting part).
+    pub rotational_inertia: Real,
 }
 
 impl ContactKinematics {
     /// A head-on sub-contact along +y, for driving a law by hand in its unit tests: overlap `h`
     /// (m), normal relative velocity `vn` of body `i` (m/s, negative while approaching),
-    /// dt = 1e-5 s, unit effective mass (kg), 1 mm radii, full stiffness.
+    /// dt = 1e-5 s, unit effective mass (kg), 1 mm radii, full stiffness, no rotation, branch
+    /// vectors of 1 mm along the normal, unit rotational inertia (kg m^2).
     pub fn head_on(overlap: Real, normal_velocity: Real) -> Self {
         ContactKinematics {
             overlap,
@@ -43,7 +60,30 @@ impl ContactKinematics {
             effective_mass: 1.0,
             radii: [0.001, 0.001],
             stiffness_share: 1.0,
+            relative_angular_velocity: Vector::zeros(),
+            branches: [Vector::y() * -0.001, Vector::y() * 0.001],
+            rotational_inertia: 1.0,
         }
+    }
+
+    /// The reduced radius of curvature `R* = 1 / (1/r_i + 1/r_j)` (m) of the two features: a
+    /// face (infinite radius) adds no curvature, so a vertex or an edge of radius `r` on a face
+    /// gives `R* = r`, two vertices or edges `r_i r_j / (r_i + r_j)`, two faces infinity. A zero
+    /// radius (an unrounded feature) counts as flat too, as an infinite one: a law caps the
+    /// result (`radius_max` of Hertz).
+    #[inline]
+    pub fn effective_radius(&self) -> Real {
+        let curvature = |r: Real| if r > 0.0 { 1.0 / r } else { 0.0 };
+        1.0 / (curvature(self.radii[0]) + curvature(self.radii[1]))
+    }
+
+    /// The relative rolling angular velocity (rad/s): the part of
+    /// `relative_angular_velocity` in the tangent plane (Iwashita and Oda 1998). It vanishes
+    /// when the two bodies turn together, whatever their radii.
+    #[inline]
+    pub fn rolling_angular_velocity(&self) -> Vector {
+        let w = self.relative_angular_velocity;
+        w - self.normal * self.normal.dot(&w)
     }
 }
 
@@ -65,6 +105,21 @@ pub struct ContactState {
     pub stored_normal: Real,
     /// Elastic energy stored in the tangential spring (J), as last returned by the law.
     pub stored_tangential: Real,
+    /// Moment on body `i` (N m) of the rolling part, about the contact point; zero without
+    /// one (and then not written: checkpoints of laws without rolling keep their format).
+    #[serde(default, skip_serializing_if = "is_zero_vector")]
+    pub rolling_moment: Vector,
+    /// Elastic energy stored in the rolling spring (J).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub stored_rolling: Real,
+}
+
+fn is_zero_vector(v: &Vector) -> bool {
+    v.iter().all(|x| x.to_bits() == 0)
+}
+
+fn is_zero(x: &Real) -> bool {
+    x.to_bits() == 0
 }
 
 /// What a law returns for one sub-contact and one step.
@@ -76,6 +131,11 @@ pub struct ContactResponse {
     pub dissipated_normal: Real,
     /// Energy dissipated by friction during this step (J).
     pub dissipated_friction: Real,
+    /// Moment on body `i` (N m) about the contact point, beyond that of `force`; body `j` gets
+    /// the opposite. Zero for a law without rolling or twisting resistance.
+    pub moment: Vector,
+    /// Energy dissipated by rolling and twisting resistance during this step (J).
+    pub dissipated_rolling: Real,
 }
 
 /// A contact law. Implementations must be deterministic functions of their inputs (results then
@@ -109,6 +169,18 @@ pub trait ContactLaw: Send + Sync + std::fmt::Debug {
     fn friction_coefficient(&self) -> Option<Real> {
         None
     }
+
+    /// Whether the law returns moments (a rolling or twisting part): the solver then gives it
+    /// [`ContactKinematics::rotational_inertia`] and adds its moments to the torques.
+    fn has_moment(&self) -> bool {
+        false
+    }
+
+    /// The rolling resistance coefficient `mu_r` (pure number): the ratio of the rolling moment
+    /// to `R* fn` while a point rolls; `None` without one. The conformance suite uses it.
+    fn rolling_coefficient(&self) -> Option<Real> {
+        None
+    }
 }
 
 /// The normal side of one step of a law: what [`conclude`] needs besides the tangential step.
@@ -120,12 +192,16 @@ pub struct NormalStep {
     pub stored: Real,
     /// The law's own history for the next step (`ContactState::extra`).
     pub extra: [Real; 2],
+    /// The normal stiffness of the point now (N/m, share applied): what a tangential part of
+    /// stiffness `kt_over_kn` times the normal one multiplies.
+    pub stiffness: Real,
 }
 
 /// Ends one step of a law the way every law must for the energy budget to close: books as
 /// normal dissipation the trapezoid work of the normal force on the mid-step approach minus the
 /// change of stored energy, writes the sub-contact's new state and returns the force on body `i`
-/// (normal plus tangential, N) with the energies dissipated in the step (J).
+/// (normal plus tangential, N) with the energies dissipated in the step (J). The rolling history
+/// is kept as it was: a rolling part writes its own.
 pub fn conclude(
     kin: &ContactKinematics,
     st: &mut ContactState,
@@ -142,11 +218,14 @@ pub fn conclude(
         extra: normal.extra,
         stored_normal: normal.stored,
         stored_tangential: t.stored,
+        ..*st
     };
     ContactResponse {
         force: kin.normal * normal.force + t.force,
         dissipated_normal,
         dissipated_friction: t.dissipated,
+        moment: Vector::zeros(),
+        dissipated_rolling: 0.0,
     }
 }
 
@@ -167,72 +246,14 @@ pub fn normal_approach(kin: &ContactKinematics) -> Real {
     -kin.normal.dot(&kin.relative_velocity) * kin.dt
 }
 
-/// A contact law as registered by a plugin.
-pub struct ContactLawPlugin {
-    /// Name used in scenarios (`law: "bilinear"`).
-    pub name: &'static str,
-    /// One line on what the law is, with its reference.
-    pub summary: &'static str,
-    /// Its parameters, in SI units.
-    pub params: &'static [ParamSpec],
-    /// Builds the law from checked parameters; may refuse combinations (with the reason).
-    pub build: fn(&Params) -> Result<Box<dyn ContactLaw>, String>,
-    /// A representative parameter set, in the units of `params`, for brick-like blocks (6 g,
-    /// 31 x 15 x 8 mm) at dt = 1e-5 s: what the conformance suite (`tests/law_conformance.rs`)
-    /// runs every registered law with. Parameters with a default may be left out.
-    pub example: &'static [(&'static str, Real)],
-}
-
-impl ContactLawPlugin {
-    /// The example parameters as a map, ready for [`build_law`].
-    pub fn example_params(&self) -> std::collections::BTreeMap<String, Real> {
-        self.example
-            .iter()
-            .map(|(k, v)| (k.to_string(), *v))
-            .collect()
-    }
-}
-
-inventory::collect!(ContactLawPlugin);
-
-/// Every registered contact law, sorted by name.
-pub fn contact_laws() -> Vec<&'static ContactLawPlugin> {
-    let mut v: Vec<_> = inventory::iter::<ContactLawPlugin>.into_iter().collect();
-    v.sort_by_key(|p| p.name);
-    v
-}
-
-/// The registered law called `name`, or an error that lists the known ones.
-pub fn find_law(name: &str) -> Result<&'static ContactLawPlugin, String> {
-    let laws = contact_laws();
-    laws.iter()
-        .find(|p| p.name == name)
-        .copied()
-        .ok_or_else(|| {
-            let known: Vec<_> = laws.iter().map(|p| p.name).collect();
-            format!(
-                "unknown contact law `{name}`; known laws: {}",
-                known.join(", ")
-            )
-        })
-}
-
-/// Builds the law `name` from raw parameter values: looks it up, checks the values, builds.
-pub fn build_law(
-    name: &str,
-    given: &std::collections::BTreeMap<String, Real>,
-) -> Result<Box<dyn ContactLaw>, String> {
-    let plugin = find_law(name)?;
-    let params = Params::check(plugin.params, given).map_err(|e| format!("law `{name}`: {e}"))?;
-    (plugin.build)(&params).map_err(|e| format!("law `{name}`: {e}"))
-}
-
 /// The incremental tangential spring with a Coulomb cap shared by the laws (Cundall and Strack
 /// 1979; the paper's tangential law): the force accumulates `-kt` times the relative tangential
 /// displacement since the onset, turned with the contact frame as the normal turns (Hart et al.
 /// 1988), and is capped at `mu fn`.
 pub mod tangential {
-    use super::{ContactKinematics, ContactState};
+    use super::{ContactKinematics, ContactState, NormalStep};
+    use crate::params::{Domain, ParamSpec, Params};
+    use crate::parts::{PartInfo, TangentialPart, TangentialPartPlugin};
     use crate::{Real, Vector};
 
     /// One step of the tangential spring.
@@ -302,6 +323,65 @@ pub mod tangential {
             force,
             stored,
             dissipated: work - (stored - state.stored_tangential),
+        }
+    }
+
+    /// The tangential part `coulomb-spring`: [`spring_coulomb`] with a stiffness proportional to
+    /// the normal part's, `kt = kt_over_kn` times [`NormalStep::stiffness`], capped at `mu fn`.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct CoulombSpring {
+        /// Tangential over normal stiffness (pure number).
+        pub kt_over_kn: Real,
+        /// Coulomb friction coefficient (pure number).
+        pub mu: Real,
+    }
+
+    /// The friction coefficient as every tangential part declares it (one shared parameter).
+    pub const MU: ParamSpec = ParamSpec {
+        name: "mu",
+        unit: "1",
+        meaning: "Coulomb friction coefficient",
+        domain: Domain::NON_NEGATIVE,
+        default: None,
+    };
+
+    impl TangentialPart for CoulombSpring {
+        #[inline]
+        fn step(&self, kin: &ContactKinematics, st: &ContactState, n: &NormalStep) -> TangentialStep {
+            spring_coulomb(kin, st, self.kt_over_kn * n.stiffness, 1.0, self.mu * n.force)
+        }
+
+        fn max_stiffness(&self, normal_reference: Real) -> Real {
+            self.kt_over_kn * normal_reference
+        }
+
+        fn friction_coefficient(&self) -> Option<Real> {
+            Some(self.mu)
+        }
+    }
+
+    inventory::submit! {
+        TangentialPartPlugin {
+            info: PartInfo {
+                name: "coulomb-spring",
+                summary: "incremental tangential spring kt = kt_over_kn kn (kn the normal part's \
+                          stiffness now), turned with the contact frame, capped by mu fn \
+                          (Cundall and Strack 1979)",
+                params: &[
+                    ParamSpec {
+                        name: "kt_over_kn",
+                        unit: "1",
+                        meaning: "tangential / normal stiffness",
+                        domain: Domain::POSITIVE,
+                        default: None,
+                    },
+                    MU,
+                ],
+                example: &[("kt_over_kn", 0.42), ("mu", 0.46)],
+            },
+            build: |p: &Params| {
+                Ok(Box::new(CoulombSpring { kt_over_kn: p.get("kt_over_kn"), mu: p.get("mu") }))
+            },
         }
     }
 }

@@ -2,19 +2,24 @@
 //! step over sphero-polyhedra, contact laws and observers as plugins (inventory), and an energy
 //! ledger that closes the budget: potential + kinetic + stored elastic + dissipated = initial.
 //!
-//! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
-//! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
-//! [`observer::ObserverPlugin`] with `inventory::submit!`.
+//! The core knows no plugin and no command line. Plugins implement contact-model parts
+//! ([`parts`]) or [`observer::Observer`] and register them, and named compositions of parts
+//! ([`model::ContactLawPlugin`]), with `inventory::submit!`. The core registers the parts every
+//! law shares: the `coulomb-spring` tangential part ([`law::tangential`]) and the two rolling
+//! parts ([`rolling`]).
 
 pub mod components;
 pub mod driver;
 pub mod energy;
 pub mod heap;
 pub mod law;
+pub mod model;
 pub mod observer;
 pub mod output;
 pub mod packing;
 pub mod params;
+pub mod parts;
+pub mod rolling;
 pub mod simulation;
 pub mod snapshot;
 mod verlet;

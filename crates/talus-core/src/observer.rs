@@ -29,6 +29,8 @@ pub struct SubContactView {
     pub dissipated_normal: Real,
     /// Energy dissipated by friction during this step (J).
     pub dissipated_friction: Real,
+    /// Energy dissipated by rolling resistance during this step (J).
+    pub dissipated_rolling: Real,
     /// Whether the sub-contact ended during this step (its last force is zero).
     pub ended: bool,
 }

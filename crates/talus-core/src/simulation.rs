@@ -305,6 +305,7 @@ impl Simulation {
     ) {
         let class = self.solver.ledger.class(a, b);
         self.solver.laws.push(LawEntry {
+            moment: law.has_moment(),
             law,
             name: name.to_string(),
             share_stiffness,
@@ -894,11 +895,14 @@ impl Simulation {
         let mut dissipation = Vec::new();
         for a in 0..m.len() as u16 {
             for b in a..m.len() as u16 {
-                if self.solver.class_law[ledger.class(a, b)].is_some() {
+                if let Some(law) = self.solver.class_law[ledger.class(a, b)] {
+                    let rolling = self.solver.laws[law as usize].moment || ledger.has_rolling();
                     dissipation.push(PairDissipation {
                         materials: [m[a as usize].clone(), m[b as usize].clone()],
                         normal: ledger.dissipated(a, b, crate::energy::Mechanism::Normal),
                         friction: ledger.dissipated(a, b, crate::energy::Mechanism::Friction),
+                        rolling: rolling
+                            .then(|| ledger.dissipated(a, b, crate::energy::Mechanism::Rolling)),
                     });
                 }
             }

@@ -461,7 +461,7 @@ fn gap_step(margin: Real) -> Real {
     margin * (1.0 / GAP_STEPS as Real) // a product: it is taken for every pair at every step
 }
 
-/// One sub-contact with its history: active, or ended and still mirrored by an entity. 152
+/// One sub-contact with its history: active, or ended and still mirrored by an entity. 192
 /// bytes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Slot {
@@ -471,8 +471,8 @@ pub(crate) struct Slot {
     pub state: ContactState,
     /// Contact point (m) at the last evaluation.
     pub point: Vector,
-    /// Energy dissipated in the last step (J): normal, friction.
-    pub dissipated: [Real; 2],
+    /// Energy dissipated in the last step (J): normal, friction, rolling.
+    pub dissipated: [Real; 3],
     /// The ECS entity mirroring this sub-contact, from the first synchronisation while active
     /// until the first one after it ended, or until the history goes (the entity then waits in
     /// its block's orphans) or its pair leaves the list (straight to the despawn list).
@@ -481,7 +481,7 @@ pub(crate) struct Slot {
 
 const ACTIVE: u64 = 1;
 const ENDED: u64 = 2;
-const _: () = assert!(std::mem::size_of::<Slot>() == 152);
+const _: () = assert!(std::mem::size_of::<Slot>() == 192);
 
 impl Slot {
     fn new(cand: Candidate) -> Self {
@@ -489,7 +489,7 @@ impl Slot {
             tag: key_of(cand) << GAP_BITS,
             state: ContactState::default(),
             point: Vector::zeros(),
-            dissipated: [0.0; 2],
+            dissipated: [0.0; 3],
             entity: None,
         }
     }
@@ -927,6 +927,8 @@ pub(crate) struct LawEntry {
     pub name: String,
     /// Share the stiffness among the active points of a body pair.
     pub share_stiffness: bool,
+    /// The law returns moments ([`ContactLaw::has_moment`]).
+    pub moment: bool,
 }
 
 /// The margins of the two list levels (m).
@@ -953,7 +955,7 @@ pub(crate) struct ContactTable {
     pub j_start: Vec<u32>,
     pub j_pairs: Vec<u32>,
     /// Per-chunk, per-class dissipation of the last step: `chunks x classes` entries.
-    pub chunk_energy: Vec<[Real; 2]>,
+    pub chunk_energy: Vec<[Real; 3]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
 }
@@ -1020,7 +1022,7 @@ impl ContactTable {
         let n_chunks = self.pairs.len().div_ceil(PAIR_CHUNK);
         assert_eq!(self.blocks.len(), n_chunks, "one block per chunk of pairs");
         self.chunk_energy.clear();
-        self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
+        self.chunk_energy.resize(n_chunks * classes, [0.0; 3]);
         let refreshes: u64 = self
             .pairs
             .par_chunks_mut(PAIR_CHUNK)
@@ -1103,7 +1105,10 @@ impl ContactTable {
             .map(|(ps, b)| {
                 ps.iter()
                     .flat_map(|p| b.slots(p))
-                    .map(|s| s.state.stored_normal + s.state.stored_tangential)
+                    .map(|s| {
+                        let st = &s.state;
+                        st.stored_normal + st.stored_tangential + st.stored_rolling
+                    })
                     .sum::<Real>()
             })
             .collect::<Vec<_>>()
@@ -1489,6 +1494,7 @@ fn view_of(p: &Pair, s: &Slot) -> SubContactView {
         normal_force: s.state.normal_force,
         dissipated_normal: s.dissipated[0],
         dissipated_friction: s.dissipated[1],
+        dissipated_rolling: s.dissipated[2],
         ended: s.ended(),
     }
 }
@@ -1505,6 +1511,11 @@ fn drop_pair(p: &Pair, slots: &[Slot], ledger: &mut EnergyLedger, despawn: &mut 
             p.class as usize,
             crate::energy::Mechanism::Friction,
             s.state.stored_tangential,
+        );
+        ledger.add(
+            p.class as usize,
+            crate::energy::Mechanism::Rolling,
+            s.state.stored_rolling,
         );
         despawn.extend(s.entity);
     }
@@ -1553,7 +1564,7 @@ fn turn_reach(bi: &BodyState, bj: &BodyState, shapes: &[ShapeEntry]) -> Real {
 fn evaluate_chunk(
     pairs: &mut [Pair],
     block: &mut Block,
-    energy: &mut [[Real; 2]],
+    energy: &mut [[Real; 3]],
     ctx: &EvalContext,
     scratch: &mut Scratch,
 ) -> u64 {
@@ -1574,6 +1585,7 @@ fn evaluate_chunk(
         let e = &mut energy[pair.class as usize];
         e[0] += d[0];
         e[1] += d[1];
+        e[2] += d[2];
     }
     if block.wants_compaction() {
         block.compact(pairs, &mut scratch.fresh);
@@ -1804,16 +1816,16 @@ impl Keys {
 #[inline]
 fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
     slot.set_flags(slot.active(), false);
-    slot.dissipated = [0.0; 2];
+    slot.dissipated = [0.0; 3];
     orphans.extend(slot.entity.take());
 }
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
-/// friction. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
+/// friction, rolling. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
 #[inline]
-fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 2] {
-    let mut dissipated = [0.0; 2];
+fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 3] {
+    let mut dissipated = [0.0; 3];
     if pair.is_far() {
         // No candidate, no history, no force: half the pairs of a dense packing.
         debug_assert!(pair.active == 0);
@@ -1838,7 +1850,17 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         (_, true) => ki.mass,
         _ => ki.mass * kj.mass / (ki.mass + kj.mass),
     };
-    let radii = [shi.radius(), shj.radius()];
+    // Curvature radii of the features: the sweeping radius for a vertex or an edge, none
+    // (infinite) for a face.
+    let swept = [shi.radius(), shj.radius()];
+    let rel_angvel = bi.angvel - bj.angvel;
+    // The pair's rotational inertia, for a law with moments only (smallest principal moments).
+    let rotational_inertia = if entry.moment {
+        let inv = |k: &BodyKind| k.inv_inertia.max();
+        1.0 / (inv(ki) + inv(kj))
+    } else {
+        0.0
+    };
     let rel_vel = |p: &Vector| {
         (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)))
     };
@@ -1901,24 +1923,32 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 }
                 let slot = slots.at(k);
                 k += 1;
+                let curved = candidate_of(c).kind.curved();
                 let kin = ContactKinematics {
                     overlap: g.overlap,
                     normal: g.normal,
                     relative_velocity: rel_vel(&g.point),
                     dt: ctx.dt,
                     effective_mass,
-                    radii,
+                    radii: [0, 1].map(|s| if curved[s] { swept[s] } else { Real::INFINITY }),
                     stiffness_share: share,
+                    relative_angular_velocity: rel_angvel,
+                    branches: [g.point - bi.pos, g.point - bj.pos],
+                    rotational_inertia,
                 };
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.set_flags(true, false);
                 slot.point = g.point;
-                slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
+                slot.dissipated = [r.dissipated_normal, r.dissipated_friction, r.dissipated_rolling];
                 force += r.force;
                 moment += g.point.cross(&r.force);
+                if entry.moment {
+                    moment += r.moment; // a couple: the same about any point
+                }
                 active += 1;
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
+                dissipated[2] += slot.dissipated[2];
             }
             None if was_active => {
                 // The identity ended during this step. Its last force acted over the first half of
@@ -1930,11 +1960,17 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 let v = rel_vel(&slot.point);
                 let wn = -0.5 * st.normal_force * st.normal.dot(&v) * ctx.dt;
                 let wt = -0.5 * st.tangential_force.dot(&v) * ctx.dt;
-                slot.dissipated = [wn + st.stored_normal, wt + st.stored_tangential];
+                let wr = -0.5 * st.rolling_moment.dot(&rel_angvel) * ctx.dt;
+                slot.dissipated = [
+                    wn + st.stored_normal,
+                    wt + st.stored_tangential,
+                    wr + st.stored_rolling,
+                ];
                 slot.state = ContactState::default();
                 slot.set_flags(false, true);
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
+                dissipated[2] += slot.dissipated[2];
             }
             None if has => {
                 quiet(slots.at(k), orphans);

@@ -51,6 +51,17 @@ impl SubContactKind {
             SubContactKind::FaceVertex => "fv",
         }
     }
+
+    /// Whether the feature of body `i`, of body `j`, is curved: a vertex or an edge of a
+    /// sphero-polyhedron is (its radius of curvature is the sweeping radius), a face is flat.
+    #[inline]
+    pub fn curved(self) -> [bool; 2] {
+        match self {
+            SubContactKind::VertexFace => [true, false],
+            SubContactKind::FaceVertex => [false, true],
+            _ => [true, true],
+        }
+    }
 }
 
 /// A candidate sub-contact: a pair of features that may touch. Together with the two bodies it is

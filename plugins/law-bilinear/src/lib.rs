@@ -8,7 +8,8 @@
 //!
 //! Tangential: an incremental elastic spring `kt` on the relative tangential displacement since
 //! the onset, capped by Coulomb at `mu fn`; the stored force is turned with the contact frame as the
-//! normal turns (its magnitude kept).
+//! normal turns (its magnitude kept). That is the core's `coulomb-spring` tangential part: this
+//! crate registers the normal part `bilinear` and the law `bilinear`, their composition.
 //!
 //! Energy: the work of the bodies on the contact over a step is the trapezoid of the forces times
 //! the relative displacement, along the normal the approach `-n.v dt`
@@ -17,27 +18,21 @@
 //! stored energy is what a full unloading would return, `(en2 kn h)^2 /
 //! (2 en2 kn)` in the normal direction and `|ft|^2 / (2 kt)` in the spring; the rest is dissipated.
 
-use talus_core::law::{
-    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
-    ContactState, NormalStep,
-};
+use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
 use talus_core::Real;
 
-/// Parameters of the bilinear law, SI units.
+/// The bilinear normal part, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bilinear {
     /// Normal loading stiffness (N/m), per sub-contact point.
     pub kn: Real,
     /// Energy restitution: unloading stiffness over loading stiffness, in (0, 1].
     pub en2: Real,
-    /// Tangential stiffness over normal stiffness.
-    pub kt_over_kn: Real,
-    /// Coulomb friction coefficient.
-    pub mu: Real,
 }
 
-/// Parameter declarations of the bilinear law.
+/// Parameter declarations of the bilinear normal part.
 pub const PARAMS: &[ParamSpec] = &[
     ParamSpec { name: "kn", unit: "N/m", meaning: "normal loading stiffness per point", domain: Domain::POSITIVE, default: None },
     ParamSpec {
@@ -47,18 +42,14 @@ pub const PARAMS: &[ParamSpec] = &[
         domain: Domain::UNIT_OPEN_CLOSED,
         default: None,
     },
-    ParamSpec { name: "kt_over_kn", unit: "1", meaning: "tangential / normal stiffness", domain: Domain::POSITIVE, default: None },
-    ParamSpec { name: "mu", unit: "1", meaning: "Coulomb friction coefficient", domain: Domain::NON_NEGATIVE, default: None },
 ];
 
 impl Bilinear {
-    /// Builds the law from checked parameters.
+    /// Builds the part from checked parameters.
     pub fn from_params(p: &Params) -> Self {
         Bilinear {
             kn: p.get("kn"),
             en2: p.get("en2"),
-            kt_over_kn: p.get("kt_over_kn"),
-            mu: p.get("mu"),
         }
     }
 }
@@ -67,10 +58,9 @@ impl Bilinear {
 /// (N); the shared helper of the core, kept here under its old name.
 pub use talus_core::law::tangential::rotate_into_plane;
 
-impl ContactLaw for Bilinear {
-    fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
+impl NormalPart for Bilinear {
+    fn step(&self, kin: &ContactKinematics, st: &ContactState) -> NormalStep {
         let kn = self.kn * kin.stiffness_share;
-        let kt = self.kt_over_kn * kn;
         let h = kin.overlap;
 
         // Normal: incremental loading, unloading on the line en2 kn h. Whether the overlap grows
@@ -99,18 +89,19 @@ impl ContactLaw for Bilinear {
         } else {
             fn_new * h - fn_new * fn_new / (2.0 * self.en2 * kn)
         };
-        let normal = NormalStep {
+        NormalStep {
             force: fn_new,
             stored: stored_n,
             extra: [dh, 1.0],
-        };
-
-        // Tangential: spring turned with the frame, incremented, capped by Coulomb.
-        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-        conclude(kin, st, normal, t)
+            stiffness: kn,
+        }
     }
 
     fn max_stiffness(&self) -> Real {
+        self.kn
+    }
+
+    fn reference_stiffness(&self) -> Real {
         self.kn
     }
 
@@ -119,9 +110,17 @@ impl ContactLaw for Bilinear {
     fn predicted_restitution(&self, _effective_mass: Real, _impact_speed: Real) -> Option<Real> {
         Some(self.en2.sqrt())
     }
+}
 
-    fn friction_coefficient(&self) -> Option<Real> {
-        Some(self.mu)
+talus_core::inventory::submit! {
+    NormalPartPlugin {
+        info: PartInfo {
+            name: "bilinear",
+            summary: "Richefeu et al. (2012): incremental loading kn, unloading on the line en2 kn h",
+            params: PARAMS,
+            example: &[("kn", 1e5), ("en2", 0.53)],
+        },
+        build: |p| Ok(Box::new(Bilinear::from_params(p))),
     }
 }
 
@@ -130,9 +129,9 @@ talus_core::inventory::submit! {
         name: "bilinear",
         summary: "the paper's law (Richefeu et al. 2012): loading kn, unloading on en2 kn h, \
                   tangential spring kt = kt_over_kn kn capped by mu fn",
-        params: PARAMS,
-        build: |p| Ok(Box::new(Bilinear::from_params(p))),
-        example: &[("kn", 1e5), ("en2", 0.53), ("kt_over_kn", 0.42), ("mu", 0.46)],
+        normal: "bilinear",
+        tangential: "coulomb-spring",
+        rolling: None,
     }
 }
 
@@ -147,32 +146,39 @@ mod tests {
         ContactKinematics::head_on(h, vn)
     }
 
+    /// The part's force along +y after one step, its state written back as the model does.
+    fn respond(law: &Bilinear, kin: &ContactKinematics, st: &mut ContactState) -> (Real, Real) {
+        let n = law.step(kin, st);
+        let dissipated = talus_core::law::trapezoid_work(st.normal_force, n.force, talus_core::law::normal_approach(kin))
+            - (n.stored - st.stored_normal);
+        st.overlap = kin.overlap;
+        st.normal_force = n.force;
+        st.extra = n.extra;
+        st.stored_normal = n.stored;
+        (n.force, dissipated)
+    }
+
     /// A load-unload cycle driven by hand: returned / stored work is en2, and the dissipated
     /// energy is the difference, (1 - en2) kn h_m^2 / 2.
     #[test]
     fn cycle_returns_en2_of_the_work() {
-        let law = Bilinear {
-            kn: 1e5,
-            en2: 0.53,
-            kt_over_kn: 0.42,
-            mu: 0.46,
-        };
+        let law = Bilinear { kn: 1e5, en2: 0.53 };
         let mut st = ContactState::default();
         let (n, hm) = (1000, 1e-4);
         let (mut work_in, mut dissipated) = (0.0, 0.0);
         let mut f_prev = 0.0;
         for k in 1..=n {
             let h = hm * k as Real / n as Real;
-            let r = law.respond(&kin(h, -0.01), &mut st);
-            work_in += 0.5 * (f_prev + r.force.y) * hm / n as Real;
-            f_prev = r.force.y;
-            dissipated += r.dissipated_normal;
+            let (f, d) = respond(&law, &kin(h, -0.01), &mut st);
+            work_in += 0.5 * (f_prev + f) * hm / n as Real;
+            f_prev = f;
+            dissipated += d;
         }
         let mut work_out = 0.0;
         for k in (0..n).rev() {
             let h = hm * k as Real / n as Real;
             let r = if h > 0.0 {
-                law.respond(&kin(h, 0.01), &mut st).force.y
+                respond(&law, &kin(h, 0.01), &mut st).0
             } else {
                 0.0
             };

@@ -19,7 +19,9 @@
 //! `e` (for `e` = 0.728: `zeta` 0.10 becomes 0.20, rebound 0.57 instead of 0.74).
 //!
 //! Tangential: the core's incremental spring [`talus_core::law::tangential`] with `kt =
-//! kt_over_kn kn`, capped by Coulomb at `mu fn`; no tangential dashpot.
+//! kt_over_kn kn`, capped by Coulomb at `mu fn` (the `coulomb-spring` part); no tangential
+//! dashpot. This crate registers the normal part `spring-dashpot` and the law
+//! `spring-dashpot`, their composition.
 //!
 //! Energy: the stored energy is the spring's `kn h^2 / 2`; the dissipation is the trapezoid work
 //! `(f_prev + f_new) / 2` times the approach `-n.v dt` ([`talus_core::law::normal_approach`])
@@ -32,14 +34,12 @@
 //! [`talus_core::law::damping`]). Both keep the restitution independent of where the touch falls
 //! within the step, to second order in dt.
 
-use talus_core::law::{
-    conclude, damping, tangential, ContactKinematics, ContactLaw, ContactLawPlugin,
-    ContactResponse, ContactState, NormalStep,
-};
+use talus_core::law::{damping, ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
 use talus_core::Real;
 
-/// Parameters of the spring-dashpot law, SI units.
+/// The spring-dashpot normal part, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpringDashpot {
     /// Normal spring stiffness (N/m) per sub-contact point.
@@ -47,10 +47,6 @@ pub struct SpringDashpot {
     /// Target coefficient of restitution of the unclamped oscillator (pure number, in (0, 1]):
     /// sets the damping ratio.
     pub e: Real,
-    /// Tangential stiffness over normal stiffness (pure number).
-    pub kt_over_kn: Real,
-    /// Coulomb friction coefficient (pure number).
-    pub mu: Real,
     /// Damping ratio (pure number) of one point: `-ln e / sqrt(pi^2 + ln^2 e)`.
     pub zeta: Real,
 }
@@ -71,20 +67,6 @@ pub const PARAMS: &[ParamSpec] = &[
                   sets zeta = -ln e / sqrt(pi^2 + ln^2 e); with fn >= 0 one point rebounds at \
                   exp(-2 zeta acos(zeta) / sqrt(1 - zeta^2)), a little more",
         domain: Domain::UNIT_OPEN_CLOSED,
-        default: None,
-    },
-    ParamSpec {
-        name: "kt_over_kn",
-        unit: "1",
-        meaning: "tangential / normal spring stiffness",
-        domain: Domain::POSITIVE,
-        default: None,
-    },
-    ParamSpec {
-        name: "mu",
-        unit: "1",
-        meaning: "Coulomb friction coefficient",
-        domain: Domain::NON_NEGATIVE,
         default: None,
     },
 ];
@@ -112,17 +94,14 @@ impl SpringDashpot {
         SpringDashpot {
             kn: p.get("kn"),
             e,
-            kt_over_kn: p.get("kt_over_kn"),
-            mu: p.get("mu"),
             zeta: damping_ratio(e),
         }
     }
 }
 
-impl ContactLaw for SpringDashpot {
-    fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
+impl NormalPart for SpringDashpot {
+    fn step(&self, kin: &ContactKinematics, st: &ContactState) -> NormalStep {
         let k = self.kn * kin.stiffness_share;
-        let kt = self.kt_over_kn * k;
         let h = kin.overlap;
 
         // extra[0]: the mid-step overlap rate of the previous step; extra[1] > 0: it exists.
@@ -135,19 +114,27 @@ impl ContactLaw for SpringDashpot {
         };
         let c = 2.0 * self.zeta * (kin.effective_mass * k).sqrt();
         let fn_new = (k * h + weight * c * rate).max(0.0);
-        let normal = NormalStep {
+        NormalStep {
             force: fn_new,
             stored: 0.5 * k * h * h,
             extra: [mid_rate, 1.0],
-        };
-        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-        conclude(kin, st, normal, t)
+            stiffness: k,
+        }
     }
 
-    /// The larger of `kn` and `kt`, inflated by the dashpot's effect on the stability limit
+    /// `kn`, inflated by the dashpot's effect on the stability limit
     /// ([`damping::stability_factor`]) (N/m).
     fn max_stiffness(&self) -> Real {
-        self.kn * self.kt_over_kn.max(1.0) * damping::stability_factor(self.zeta)
+        self.kn * damping::stability_factor(self.zeta)
+    }
+
+    /// `kn` (N/m).
+    fn reference_stiffness(&self) -> Real {
+        self.kn
+    }
+
+    fn damping_factor(&self) -> Real {
+        damping::stability_factor(self.zeta)
     }
 
     /// The clamped rebound `exp(-2 zeta acos(zeta) / sqrt(1 - zeta^2))`, whatever the mass and
@@ -155,9 +142,18 @@ impl ContactLaw for SpringDashpot {
     fn predicted_restitution(&self, _effective_mass: Real, _impact_speed: Real) -> Option<Real> {
         Some(clamped_restitution(self.zeta))
     }
+}
 
-    fn friction_coefficient(&self) -> Option<Real> {
-        Some(self.mu)
+talus_core::inventory::submit! {
+    NormalPartPlugin {
+        info: PartInfo {
+            name: "spring-dashpot",
+            summary: "linear spring kn and dashpot 2 zeta sqrt(m kn) (zeta from the restitution \
+                      e), never attractive (Cundall and Strack 1979)",
+            params: PARAMS,
+            example: &[("kn", 1e5), ("e", 0.728)],
+        },
+        build: |p| Ok(Box::new(SpringDashpot::from_params(p))),
     }
 }
 
@@ -166,9 +162,9 @@ talus_core::inventory::submit! {
         name: "spring-dashpot",
         summary: "linear spring kn and dashpot 2 zeta sqrt(m kn) (zeta from the restitution e), \
                   never attractive; tangential spring kt = kt_over_kn kn capped by mu fn",
-        params: PARAMS,
-        build: |p| Ok(Box::new(SpringDashpot::from_params(p))),
-        example: &[("kn", 1e5), ("e", 0.728), ("kt_over_kn", 0.42), ("mu", 0.46)],
+        normal: "spring-dashpot",
+        tangential: "coulomb-spring",
+        rolling: None,
     }
 }
 
@@ -178,6 +174,7 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use talus_core::law::ContactLaw;
     use talus_core::Vector;
 
     #[test]
@@ -215,13 +212,13 @@ mod tests {
 
     #[test]
     fn force_is_never_attractive_and_stored_energy_is_the_spring_energy() {
-        let law = SpringDashpot {
+        let part = SpringDashpot {
             kn: 1e5,
             e: 0.3,
-            kt_over_kn: 0.42,
-            mu: 0.46,
             zeta: damping_ratio(0.3),
         };
+        let spring = talus_core::law::tangential::CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        let law = talus_core::model::ContactModel::new(Box::new(part), Box::new(spring), None);
         let mut st = ContactState::default();
         let kin = |h: Real, vn: Real| ContactKinematics {
             overlap: h,
@@ -229,8 +226,7 @@ mod tests {
             relative_velocity: Vector::new(0.0, vn, 0.0),
             dt: 1e-5,
             effective_mass: 1e-2,
-            radii: [0.001, 0.001],
-            stiffness_share: 1.0,
+            ..ContactKinematics::head_on(h, vn)
         };
         let f0 = law.respond(&kin(1e-5, -1.0), &mut st).force.y;
         let stored0 = st.stored_normal;

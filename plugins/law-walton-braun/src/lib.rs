@@ -14,7 +14,8 @@
 //! `(pi/2) sqrt(m / kn) (1 + sqrt(en2))` instead of `(pi/2) sqrt(m / kn) (1 + 1/sqrt(en2))`.
 //!
 //! Tangential: the core's incremental spring [`talus_core::law::tangential`] with `kt =
-//! kt_over_kn kn`, capped by Coulomb at `mu fn`.
+//! kt_over_kn kn`, capped by Coulomb at `mu fn` (the `coulomb-spring` part). This crate
+//! registers the normal part `walton-braun` and the law `walton-braun`, their composition.
 //!
 //! Energy: the work of the bodies over a step is the trapezoid `(f_prev + f_new) / 2` times the
 //! approach `-n.v dt` ([`talus_core::law::normal_approach`]), the change of overlap when the
@@ -25,14 +26,12 @@
 //! The stiffness share of the kinematics multiplies `kn`, `k2` and `kt` alike; `h0` is an
 //! overlap and does not depend on it.
 
-use talus_core::law::{
-    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
-    ContactState, NormalStep,
-};
+use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
 use talus_core::Real;
 
-/// Parameters of the Walton-Braun law, SI units.
+/// The Walton-Braun normal part, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WaltonBraun {
     /// Loading stiffness (N/m) per sub-contact point.
@@ -40,10 +39,6 @@ pub struct WaltonBraun {
     /// Energy restitution (pure number, in (0, 1]): loading over unloading stiffness, the ratio
     /// of returned to stored work; the rebound speed is `sqrt(en2)` times the impact speed.
     pub en2: Real,
-    /// Tangential stiffness over loading stiffness (pure number).
-    pub kt_over_kn: Real,
-    /// Coulomb friction coefficient (pure number).
-    pub mu: Real,
 }
 
 /// Parameter declarations of the Walton-Braun law.
@@ -63,20 +58,6 @@ pub const PARAMS: &[ParamSpec] = &[
         domain: Domain::UNIT_OPEN_CLOSED,
         default: None,
     },
-    ParamSpec {
-        name: "kt_over_kn",
-        unit: "1",
-        meaning: "tangential / normal loading stiffness",
-        domain: Domain::POSITIVE,
-        default: None,
-    },
-    ParamSpec {
-        name: "mu",
-        unit: "1",
-        meaning: "Coulomb friction coefficient",
-        domain: Domain::NON_NEGATIVE,
-        default: None,
-    },
 ];
 
 impl WaltonBraun {
@@ -85,8 +66,6 @@ impl WaltonBraun {
         WaltonBraun {
             kn: p.get("kn"),
             en2: p.get("en2"),
-            kt_over_kn: p.get("kt_over_kn"),
-            mu: p.get("mu"),
         }
     }
 
@@ -98,11 +77,10 @@ impl WaltonBraun {
     }
 }
 
-impl ContactLaw for WaltonBraun {
-    fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
+impl NormalPart for WaltonBraun {
+    fn step(&self, kin: &ContactKinematics, st: &ContactState) -> NormalStep {
         let k1 = self.kn * kin.stiffness_share;
         let k2 = k1 / self.en2;
-        let kt = self.kt_over_kn * k1;
         let h = kin.overlap;
 
         // Normal: on the loading line while the unloading line through h0 lies above it.
@@ -113,19 +91,22 @@ impl ContactLaw for WaltonBraun {
         } else {
             (unloading.max(0.0), h0)
         };
-        let normal = NormalStep {
+        NormalStep {
             force: fn_new,
             stored: fn_new * fn_new / (2.0 * k2),
             extra: [h0_new, 0.0],
-        };
-        let t = tangential::spring_coulomb(kin, st, kt, 1.0, self.mu * fn_new);
-        conclude(kin, st, normal, t)
+            stiffness: k1,
+        }
     }
 
-    /// The unloading stiffness `kn / en2`, the steepest branch, or the tangential stiffness if
-    /// larger (N/m).
+    /// The unloading stiffness `kn / en2`, the steepest branch (N/m).
     fn max_stiffness(&self) -> Real {
-        (self.kn / self.en2).max(self.kt_over_kn * self.kn)
+        self.kn / self.en2
+    }
+
+    /// The loading stiffness `kn` (N/m).
+    fn reference_stiffness(&self) -> Real {
+        self.kn
     }
 
     /// `sqrt(en2)` whatever the mass and speed: the law is rate-independent and returns `en2` of
@@ -133,9 +114,18 @@ impl ContactLaw for WaltonBraun {
     fn predicted_restitution(&self, _effective_mass: Real, _impact_speed: Real) -> Option<Real> {
         Some(self.en2.sqrt())
     }
+}
 
-    fn friction_coefficient(&self) -> Option<Real> {
-        Some(self.mu)
+talus_core::inventory::submit! {
+    NormalPartPlugin {
+        info: PartInfo {
+            name: "walton-braun",
+            summary: "Walton and Braun (1986): loading kn h, unloading on kn/en2 (h - h0) from \
+                      the plastic overlap h0",
+            params: PARAMS,
+            example: &[("kn", 1e5), ("en2", 0.53)],
+        },
+        build: |p| Ok(Box::new(WaltonBraun::from_params(p))),
     }
 }
 
@@ -144,9 +134,9 @@ talus_core::inventory::submit! {
         name: "walton-braun",
         summary: "Walton and Braun (1986): loading kn h, unloading on kn/en2 (h - h0) from the \
                   plastic overlap h0; tangential spring kt = kt_over_kn kn capped by mu fn",
-        params: PARAMS,
-        build: |p| Ok(Box::new(WaltonBraun::from_params(p))),
-        example: &[("kn", 1e5), ("en2", 0.53), ("kt_over_kn", 0.42), ("mu", 0.46)],
+        normal: "walton-braun",
+        tangential: "coulomb-spring",
+        rolling: None,
     }
 }
 
@@ -156,13 +146,17 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use talus_core::law::tangential::CoulombSpring;
+    use talus_core::law::ContactLaw;
+    use talus_core::model::ContactModel;
 
-    const LAW: WaltonBraun = WaltonBraun {
-        kn: 1e5,
-        en2: 0.53,
-        kt_over_kn: 0.42,
-        mu: 0.46,
-    };
+    const LAW: WaltonBraun = WaltonBraun { kn: 1e5, en2: 0.53 };
+
+    /// The law `walton-braun`: this part with the core's Coulomb spring.
+    fn model() -> ContactModel {
+        let spring = CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        ContactModel::new(Box::new(LAW), Box::new(spring), None)
+    }
 
     /// Kinematics at overlap `h` with normal relative velocity `vn` (m/s): the tests pass the
     /// velocity that makes the approach `-vn dt` the change of overlap, as in a simulation.
@@ -180,7 +174,7 @@ mod tests {
         let (mut work_in, mut dissipated, mut f_prev) = (0.0, 0.0, 0.0);
         for k in 1..=n {
             let h = hm * k as Real / n as Real;
-            let r = LAW.respond(&kin(h, -0.01), &mut st);
+            let r = model().respond(&kin(h, -0.01), &mut st);
             work_in += 0.5 * (f_prev + r.force.y) * hm / n as Real;
             f_prev = r.force.y;
             dissipated += r.dissipated_normal;
@@ -191,7 +185,7 @@ mod tests {
         for k in (0..n).rev() {
             let h = hm * k as Real / n as Real;
             let r = if h > 0.0 {
-                let r = LAW.respond(&kin(h, 0.01), &mut st);
+                let r = model().respond(&kin(h, 0.01), &mut st);
                 dissipated += r.dissipated_normal;
                 r.force.y
             } else {
@@ -234,7 +228,7 @@ mod tests {
                 dt,
                 ..kin(x, -v)
             };
-            f = LAW.respond(&k, &mut st).force.y;
+            f = model().respond(&k, &mut st).force.y;
             if f > 0.0 {
                 loaded_steps += 1;
             }
@@ -260,18 +254,18 @@ mod tests {
     fn reloading_climbs_the_unloading_line() {
         let mut st = ContactState::default();
         let hm = 1e-4;
-        LAW.respond(&kin(hm, -10.0), &mut st);
-        let down = LAW.respond(&kin(0.9 * hm, 1.0), &mut st);
+        model().respond(&kin(hm, -10.0), &mut st);
+        let down = model().respond(&kin(0.9 * hm, 1.0), &mut st);
         let k2 = LAW.kn / LAW.en2;
         assert!((down.force.y - k2 * (0.9 * hm - 0.47 * hm)).abs() < 1e-9);
-        let up = LAW.respond(&kin(0.95 * hm, -0.5), &mut st);
+        let up = model().respond(&kin(0.95 * hm, -0.5), &mut st);
         assert!((up.force.y - k2 * (0.95 * hm - 0.47 * hm)).abs() < 1e-9);
         assert!(up.dissipated_normal.abs() < 1e-15);
-        let past = LAW.respond(&kin(1.1 * hm, -1.5), &mut st);
+        let past = model().respond(&kin(1.1 * hm, -1.5), &mut st);
         assert!((past.force.y - LAW.kn * 1.1 * hm).abs() < 1e-9);
         assert!((st.extra[0] - 0.47 * 1.1 * hm).abs() < 1e-15);
         // Below the plastic overlap the point carries no force.
-        let gone = LAW.respond(&kin(0.4 * hm, 7.0), &mut st);
+        let gone = model().respond(&kin(0.4 * hm, 7.0), &mut st);
         assert_eq!(gone.force.y, 0.0);
     }
 }

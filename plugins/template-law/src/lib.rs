@@ -1,5 +1,6 @@
-//! TEMPLATE contact-law plugin: the linear-hysteretic law, a real law kept short so that it can
-//! be copied as the start of a new one (see `docs/plugins.md`).
+//! TEMPLATE contact-law plugin: the linear-hysteretic normal part and the law of that name (the
+//! part with the core's `coulomb-spring` tangential part), a real law kept short so that it can
+//! be copied as the start of a new one (see `docs/plugins.md` and `docs/contact-models.md`).
 //!
 //! Normal (Walton and Braun 1986, linear form): the force follows the loading line `kn h` while
 //! the overlap `h` grows past its largest value, and the steeper unloading line
@@ -10,8 +11,8 @@
 //! unloading line, and rebounds at `e = sqrt(kn / ku)` times the impact speed, whatever the
 //! mass and the speed: that is [`ContactLaw::predicted_restitution`].
 //!
-//! Tangential: the core's incremental spring [`talus_core::law::tangential::spring_coulomb`]
-//! with `kt = kt_over_kn kn`, capped by Coulomb at `mu f`.
+//! Tangential: not this crate's job. The law composes the part with the core's `coulomb-spring`
+//! ([`talus_core::law::tangential::CoulombSpring`]): `kt = kt_over_kn kn`, capped at `mu f`.
 //!
 //! Energy: the stored normal energy is what the unloading line would give back, `f^2 / (2 ku)`;
 //! the dissipation is the trapezoid work `(f_prev + f_new) / 2` times the normal approach
@@ -19,24 +20,18 @@
 //!
 //! History: `ContactState::extra[0]` holds `h0` (m); a new sub-contact starts with `h0 = 0`.
 
-use talus_core::law::{
-    conclude, tangential, ContactKinematics, ContactLaw, ContactLawPlugin, ContactResponse,
-    ContactState, NormalStep,
-};
+use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
 use talus_core::Real;
 
-/// Parameters of the linear-hysteretic law, SI units.
+/// The linear-hysteretic normal part, SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearHysteretic {
     /// Loading stiffness (N/m) of one sub-contact point.
     pub kn: Real,
     /// Unloading stiffness (N/m): `kn / e^2`.
     pub ku: Real,
-    /// Tangential stiffness over loading stiffness (pure number).
-    pub kt_over_kn: Real,
-    /// Coulomb friction coefficient (pure number).
-    pub mu: Real,
 }
 
 /// Parameter declarations: what `talus plugins` prints and what scenarios are checked against.
@@ -56,20 +51,6 @@ pub const PARAMS: &[ParamSpec] = &[
         domain: Domain::UNIT_OPEN_CLOSED,
         default: None,
     },
-    ParamSpec {
-        name: "kt_over_kn",
-        unit: "1",
-        meaning: "tangential / loading stiffness",
-        domain: Domain::POSITIVE,
-        default: None,
-    },
-    ParamSpec {
-        name: "mu",
-        unit: "1",
-        meaning: "Coulomb friction coefficient",
-        domain: Domain::NON_NEGATIVE,
-        default: None,
-    },
 ];
 
 impl LinearHysteretic {
@@ -79,14 +60,12 @@ impl LinearHysteretic {
         LinearHysteretic {
             kn,
             ku: kn / (e * e),
-            kt_over_kn: p.get("kt_over_kn"),
-            mu: p.get("mu"),
         }
     }
 }
 
-impl ContactLaw for LinearHysteretic {
-    fn respond(&self, kin: &ContactKinematics, st: &mut ContactState) -> ContactResponse {
+impl NormalPart for LinearHysteretic {
+    fn step(&self, kin: &ContactKinematics, st: &ContactState) -> NormalStep {
         let (kn, ku) = (self.kn * kin.stiffness_share, self.ku * kin.stiffness_share);
         let h = kin.overlap;
         let mut h0 = st.extra[0];
@@ -98,43 +77,56 @@ impl ContactLaw for LinearHysteretic {
         } else {
             unloading.max(0.0)
         };
-        // The elastic energy a full unloading returns, and the law's history.
-        let normal = NormalStep {
+        // The force, the elastic energy a full unloading returns, the part's history and the
+        // stiffness a tangential part scales with. The model books the dissipation (trapezoid
+        // work minus the change of stored energy) and writes the state.
+        NormalStep {
             force: f,
             stored: f * f / (2.0 * ku),
             extra: [h0, 0.0],
-        };
-        let t = tangential::spring_coulomb(kin, st, self.kt_over_kn * kn, 1.0, self.mu * f);
-        // Books the dissipation (trapezoid work minus the change of stored energy), writes the
-        // state, returns the force.
-        conclude(kin, st, normal, t)
+            stiffness: kn,
+        }
     }
 
-    /// The stiffest line a point shows (N/m): the unloading one, or the tangential spring.
+    /// The stiffest line a point shows (N/m): the unloading one.
     fn max_stiffness(&self) -> Real {
-        self.ku.max(self.kt_over_kn * self.kn)
+        self.ku
+    }
+
+    /// The loading stiffness (N/m), which `kt_over_kn` multiplies.
+    fn reference_stiffness(&self) -> Real {
+        self.kn
     }
 
     /// `sqrt(kn / ku) = e`, whatever the mass and the speed.
     fn predicted_restitution(&self, _effective_mass: Real, _impact_speed: Real) -> Option<Real> {
         Some((self.kn / self.ku).sqrt())
     }
+}
 
-    fn friction_coefficient(&self) -> Option<Real> {
-        Some(self.mu)
+// The registrations: the part (name, summary, parameters, the example parameters the
+// conformance suite runs it with, builder) and the law, a composition of parts by name.
+talus_core::inventory::submit! {
+    NormalPartPlugin {
+        info: PartInfo {
+            name: "linear-hysteretic",
+            summary: "TEMPLATE part: linear loading kn, unloading kn / e^2 (constant restitution \
+                      e, Walton-Braun linear form)",
+            params: PARAMS,
+            example: &[("kn", 1e5), ("e", 0.728)],
+        },
+        build: |p| Ok(Box::new(LinearHysteretic::from_params(p))),
     }
 }
 
-// The registration: the name scenarios use, a one-line summary, the parameters, the builder and
-// the example parameters the conformance suite (tests/law_conformance.rs) runs the law with.
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "linear-hysteretic",
         summary: "TEMPLATE law: linear loading kn, unloading kn / e^2 (constant restitution e, \
                   Walton-Braun linear form); tangential spring kt = kt_over_kn kn capped by mu fn",
-        params: PARAMS,
-        build: |p| Ok(Box::new(LinearHysteretic::from_params(p))),
-        example: &[("kn", 1e5), ("e", 0.728), ("kt_over_kn", 0.42), ("mu", 0.46)],
+        normal: "linear-hysteretic",
+        tangential: "coulomb-spring",
+        rolling: None,
     }
 }
 
@@ -144,14 +136,17 @@ pub fn link() {}
 #[cfg(test)]
 mod tests {
     use super::*;
+    use talus_core::law::tangential::CoulombSpring;
+    use talus_core::law::ContactLaw;
+    use talus_core::model::ContactModel;
 
-    fn law(e: Real) -> LinearHysteretic {
-        LinearHysteretic {
+    fn law(e: Real) -> ContactModel {
+        let part = LinearHysteretic {
             kn: 1e5,
             ku: 1e5 / (e * e),
-            kt_over_kn: 0.42,
-            mu: 0.46,
-        }
+        };
+        let spring = CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        ContactModel::new(Box::new(part), Box::new(spring), None)
     }
 
     fn kin(h: Real, approach_speed: Real) -> ContactKinematics {
