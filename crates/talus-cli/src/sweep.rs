@@ -97,28 +97,62 @@ fn pair_matches(node: &Node, a: &str, b: &str) -> bool {
 }
 
 fn render_contact(c: &ContactDef) -> Result<String, String> {
-    let ron::Value::Map(m) = &c.params else {
-        return Err(format!(
-            "contact ({}, {}): params must be `(name: value, ...)`",
-            c.materials.0, c.materials.1
-        ));
-    };
-    let mut params = Vec::new();
-    for (k, v) in m.iter() {
-        let (ron::Value::String(k), ron::Value::Number(n)) = (k, v) else {
+    let bad = || format!("contact ({}, {}): parameters must be numbers", c.materials.0, c.materials.1);
+    let render = |v: &ron::Value| -> Result<String, String> {
+        let ron::Value::Map(m) = v else {
             return Err(format!(
-                "contact ({}, {}): parameters must be numbers",
+                "contact ({}, {}): params must be `(name: value, ...)`",
                 c.materials.0, c.materials.1
             ));
         };
-        params.push(format!("{k}: {:?}", n.into_f64()));
-    }
+        let mut params = Vec::new();
+        for (k, v) in m.iter() {
+            let ron::Value::String(k) = k else { return Err(bad()) };
+            match v {
+                ron::Value::Number(n) => params.push(format!("{k}: {:?}", n.into_f64())),
+                // A part's own parameters, `rolling: (mu: 0.1)`: numbers only.
+                ron::Value::Map(inner) => {
+                    let mut p = Vec::new();
+                    for (ik, iv) in inner.iter() {
+                        let (ron::Value::String(ik), ron::Value::Number(n)) = (ik, iv) else {
+                            return Err(bad());
+                        };
+                        p.push(format!("{ik}: {:?}", n.into_f64()));
+                    }
+                    params.push(format!("{k}: ({})", p.join(", ")));
+                }
+                _ => return Err(bad()),
+            }
+        }
+        Ok(params.join(", "))
+    };
+    let which = match (&c.law, &c.model) {
+        (Some(l), None) => format!("law: {l:?}"),
+        (None, Some(m)) => {
+            let mut parts = vec![
+                format!("normal: {:?}", m.normal),
+                format!("tangential: {:?}", m.tangential),
+            ];
+            if let Some(r) = &m.rolling {
+                parts.push(format!("rolling: {r:?}"));
+            }
+            if let Some(t) = &m.twisting {
+                parts.push(format!("twisting: {t:?}"));
+            }
+            format!("model: ({})", parts.join(", "))
+        }
+        _ => {
+            return Err(format!(
+                "contact ({}, {}): give either `law` or `model`",
+                c.materials.0, c.materials.1
+            ))
+        }
+    };
     Ok(format!(
-        "(materials: ({:?}, {:?}), law: {:?}, params: ({}){})",
+        "(materials: ({:?}, {:?}), {which}, params: ({}){})",
         c.materials.0,
         c.materials.1,
-        c.law,
-        params.join(", "),
+        render(&c.params)?,
         if c.share_stiffness {
             ", share_stiffness: true"
         } else {

@@ -533,9 +533,10 @@ impl Loaded {
         };
         for (k, c) in contacts.into_iter().enumerate() {
             let entry = format!("contacts[{k}]");
+            // Every entry names its materials: the (k+1)-th `materials` is entry k's.
             let law_at = |k: usize| -> Vec<&str> {
                 std::iter::once("contacts")
-                    .chain(std::iter::repeat_n("law", k + 1))
+                    .chain(std::iter::repeat_n("materials", k + 1))
                     .collect()
             };
             let at = law_at(k);
@@ -551,28 +552,40 @@ impl Loaded {
                     ),
                 ));
             }
+            let (name, spec) = c.spec().map_err(|e| {
+                let field = if c.model.is_some() { "model" } else { "law" };
+                let mut needles = at.clone();
+                needles.push(field);
+                self.err(format!("{entry}.{field}"), &needles, e)
+            })?;
             let given =
-                numeric_map(&c.params).map_err(|e| self.err(format!("{entry}.params"), &at, e))?;
-            let law = talus_core::law::build_law(&c.law, &given).map_err(|e| {
-                // Point at the parameter named in the message, when there is one.
+                law_params(&c.params).map_err(|e| self.err(format!("{entry}.params"), &at, e))?;
+            let law = talus_core::model::build_model(&spec, &given).map_err(|e| {
+                // Point at the parameter named in the message, when there is one (a qualified
+                // `slot.name` at its name inside the slot).
                 let mut needles = at.clone();
                 let named: Option<&str> = given
                     .keys()
                     .find(|p| e.contains(&format!("`{p}`")))
                     .map(|p| p.as_str());
                 if let Some(p) = named {
-                    needles.push(p);
+                    needles.push("params");
+                    needles.extend(p.split('.'));
                 }
+                let what = match &c.law {
+                    Some(l) => format!("law `{l}`"),
+                    None => format!("model `{name}`"),
+                };
                 self.err(
                     format!(
                         "{entry}{}",
                         named.map(|p| format!(".params.{p}")).unwrap_or_default()
                     ),
                     &needles,
-                    e,
+                    format!("{what}: {e}"),
                 )
             })?;
-            sim.set_law(a, b, &c.law, law, c.share_stiffness);
+            sim.set_law(a, b, &name, law, c.share_stiffness);
         }
         // Every pair of materials that can meet needs a law: free-free and free-support.
         free_materials.sort_unstable();
@@ -723,6 +736,35 @@ fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
             _ => return Err(format!("parameter `{name}` must be a number")),
         };
         out.insert(name.clone(), x);
+    }
+    Ok(out)
+}
+
+/// The parameters of a contact, flattened: `(name: value, ...)` with, for a name its parts
+/// declare with different meanings, `slot: (name: value, ...)` read as `slot.name`.
+pub fn law_params(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
+    let ron::Value::Map(m) = v else {
+        return Err("parameters must be written `(name: value, ...)`".into());
+    };
+    let mut out = BTreeMap::new();
+    for (k, v) in m.iter() {
+        let ron::Value::String(name) = k else {
+            return Err("parameter names must be identifiers".into());
+        };
+        let is_slot = talus_core::parts::Slot::ALL
+            .iter()
+            .any(|s| s.name() == name);
+        match v {
+            ron::Value::Map(_) if is_slot => {
+                for (inner, x) in numeric_map(v)? {
+                    out.insert(format!("{name}.{inner}"), x);
+                }
+            }
+            _ => {
+                let one = ron::Value::Map([(k.clone(), v.clone())].into_iter().collect());
+                out.extend(numeric_map(&one)?);
+            }
+        }
     }
     Ok(out)
 }

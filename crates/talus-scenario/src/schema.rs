@@ -269,20 +269,68 @@ pub enum BodiesDef {
     },
 }
 
-/// The contact law of one pair of materials.
+/// The contact law of one pair of materials: a registered law (a named composition of parts),
+/// `law: "bilinear"`, or parts composed here, `model: (normal: "bilinear", tangential:
+/// "coulomb-spring", rolling: "constant-torque")`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactDef {
     /// The two materials (in either order).
     pub materials: (String, String),
-    /// Registered law name (`talus plugins` lists them).
-    pub law: String,
-    /// The law's parameters, `(name: value, ...)`, SI units.
+    /// Registered law name (`talus plugins` lists them); either this or `model`.
+    #[serde(default)]
+    pub law: Option<String>,
+    /// The parts of the model, by registered name; either this or `law`.
+    #[serde(default)]
+    pub model: Option<ModelDef>,
+    /// The parameters of the law or of all the model's parts, `(name: value, ...)`, SI units:
+    /// a name declared by several parts with the same meaning feeds them all; one they declare
+    /// with different meanings goes inside its part's slot, `rolling: (mu: 0.1)`.
     pub params: ron::Value,
     /// Share the stiffness among the active points of a body pair (divide by their number)
     /// instead of the paper's full stiffness at every point.
     #[serde(default)]
     pub share_stiffness: bool,
+}
+
+/// The parts of a contact model, by registered name (`talus plugins` lists them).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModelDef {
+    /// Normal part.
+    pub normal: String,
+    /// Tangential part.
+    pub tangential: String,
+    /// Rolling part, if any.
+    #[serde(default)]
+    pub rolling: Option<String>,
+    /// Twisting part, if any (none is registered yet).
+    #[serde(default)]
+    pub twisting: Option<String>,
+}
+
+impl ContactDef {
+    /// The model this entry names, with the name it is reported under (the law's, or the parts
+    /// joined by `+`); an error unless exactly one of `law` and `model` is given, or for an
+    /// unknown law.
+    pub fn spec(&self) -> Result<(String, talus_core::model::ModelSpec), String> {
+        match (&self.law, &self.model) {
+            (Some(l), None) => Ok((l.clone(), talus_core::law::find_law(l)?.spec())),
+            (None, Some(m)) => {
+                let spec = talus_core::model::ModelSpec {
+                    normal: m.normal.clone(),
+                    tangential: m.tangential.clone(),
+                    rolling: m.rolling.clone(),
+                    twisting: m.twisting.clone(),
+                };
+                Ok((spec.name(), spec))
+            }
+            (Some(_), Some(_)) => Err("give either `law` or `model`, not both".into()),
+            (None, None) => Err("a contact needs `law: \"name\"` or `model: (normal: ..., \
+                                 tangential: ...)`"
+                .into()),
+        }
+    }
 }
 
 /// An observer with its parameters.
