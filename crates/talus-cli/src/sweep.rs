@@ -518,7 +518,11 @@ fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
             d["materials"][0].as_str().unwrap_or("?"),
             d["materials"][1].as_str().unwrap_or("?")
         );
-        for mech in ["normal", "friction"] {
+        for mech in ["normal", "friction", "rolling"] {
+            // `rolling` only where the pair's model has a rolling part.
+            if mech == "rolling" && d.get(mech).is_none() {
+                continue;
+            }
             dissipation.push((
                 format!("{pair} {mech}"),
                 d[mech].as_f64().unwrap_or(f64::NAN),

@@ -2,7 +2,8 @@
 //!
 //! Columns: `time_s,potential_J,kinetic_x_J,kinetic_y_J,kinetic_z_J,kinetic_rotation_J,
 //! stored_elastic_J`, then `dissipated_normal_<a>_<b>_J,dissipated_friction_<a>_<b>_J` for
-//! each pair of materials `a <= b` that has a law, then `dissipated_total_J,balance_error_J`.
+//! each pair of materials `a <= b` that has a law (with `dissipated_rolling_<a>_<b>_J` after them
+//! where the pair's model has a rolling part), then `dissipated_total_J,balance_error_J`.
 //! A pair of two equal materials is counted as brick-brick (contacts between free bodies of one
 //! material), a pair of two different materials as brick-support (in the baseline, `brick` and
 //! `forex`, the boards' and the box's plastic).
@@ -23,6 +24,9 @@ pub struct EnergyTable {
     /// Cumulative dissipation (J) by kind, in the order of `talus_obs_slices::KINDS`:
     /// brick-support friction, brick-brick friction, brick-brick normal, brick-support normal.
     pub dissipated: [Vec<f64>; 4],
+    /// Cumulative rolling dissipation (J), all pairs together; empty when no pair's model has a
+    /// rolling part (not one of the paper's kinds: the shares leave it out).
+    pub rolling: Vec<f64>,
     /// Total - initial total (J), as written by the observer.
     pub balance_error: Vec<f64>,
     /// The material pairs found, with whether each was counted as brick-brick.
@@ -78,6 +82,12 @@ impl EnergyTable {
                 }
             }
         }
+        let rolling_cols: Vec<usize> = head
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.starts_with("dissipated_rolling_") && h.ends_with("_J"))
+            .map(|(k, _)| k)
+            .collect();
         let mut t = EnergyTable {
             pairs,
             ..Default::default()
@@ -111,6 +121,9 @@ impl EnergyTable {
             for d in 0..4 {
                 t.dissipated[d].push(by_kind[d]);
             }
+            if !rolling_cols.is_empty() {
+                t.rolling.push(rolling_cols.iter().map(|&k| f[k]).sum());
+            }
         }
         if t.time.is_empty() {
             return Err(format!("{what}: no rows"));
@@ -133,9 +146,9 @@ impl EnergyTable {
         self.kinetic.iter().map(|c| c[k]).sum::<f64>() + self.rotation[k]
     }
 
-    /// Total dissipation at row `k` (J).
+    /// Total dissipation at row `k` (J), rolling included.
     pub fn dissipated_total(&self, k: usize) -> f64 {
-        self.dissipated.iter().map(|c| c[k]).sum()
+        self.dissipated.iter().map(|c| c[k]).sum::<f64>() + self.rolling.get(k).unwrap_or(&0.0)
     }
 
     /// Shares of the total dissipation at the last row, by kind (%); `None` if nothing was

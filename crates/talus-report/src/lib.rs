@@ -566,6 +566,18 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
                     ]
                 })
                 .collect();
+            let mut rows = rows;
+            if let Some(r) = en.rolling.get(k) {
+                // Rolling resistance is not one of the paper's kinds.
+                let run = if total > 0.0 { 100.0 * r / total } else { f64::NAN };
+                rows.push(vec![
+                    "rolling resistance".into(),
+                    "-".into(),
+                    f1(run),
+                    "-".into(),
+                    format!("{r:.4}"),
+                ]);
+            }
             doc.push(Block::Para(format!(
                 "Shares of the total dissipated energy at t = {:.3} s ({total:.4} J in all; the \
                  paper's event dissipated about {} J). Pairs read from energy.csv: {}.",

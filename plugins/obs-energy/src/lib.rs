@@ -34,6 +34,10 @@ pub fn header(b: &EnergyBudget) -> String {
             ",dissipated_normal_{0}_{1}_J,dissipated_friction_{0}_{1}_J",
             d.materials[0], d.materials[1]
         );
+        // Only pairs whose model has a rolling part (older files keep their columns).
+        if d.rolling.is_some() {
+            let _ = write!(h, ",dissipated_rolling_{0}_{1}_J", d.materials[0], d.materials[1]);
+        }
     }
     h.push_str(",dissipated_total_J,balance_error_J\n");
     h
@@ -56,6 +60,9 @@ impl EnergyObserver {
         );
         for d in &b.dissipation {
             let _ = write!(self.csv, ",{:.9e},{:.9e}", d.normal, d.friction);
+            if let Some(r) = d.rolling {
+                let _ = write!(self.csv, ",{r:.9e}");
+            }
         }
         let _ = writeln!(self.csv, ",{:.9e},{:.9e}", b.dissipated(), total - initial);
         let _ = self.initial_potential;
