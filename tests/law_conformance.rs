@@ -1,6 +1,9 @@
-//! Conformance suite for contact laws: every law registered in `talus_core::law::contact_laws()`
-//! goes through the same checks with the representative parameters of its plugin
-//! (`ContactLawPlugin::example`), so that a new plugin is tested with no new test code.
+//! Conformance suite for contact models: every law registered in `talus_core::law::contact_laws()`,
+//! every registered part in a default composition (a normal part with the `coulomb-spring`
+//! tangential part, a tangential part with the `bilinear` normal part, a rolling part with both),
+//! and every composition a shipped scenario (`scenarios/**/*.ron`) uses, go through the same
+//! checks with the representative parameters of their parts (`PartInfo::example`), so that a
+//! new part is tested with no new test code.
 //!
 //! - declarations: every parameter has a unit and a meaning; the example builds;
 //! - parameters outside their declared domain are refused;
@@ -11,6 +14,8 @@
 //! - a brick on an incline steeper than the friction angle slides at g (sin t - mu cos t), and
 //!   sticks below it (`ContactLaw::friction_coefficient`);
 //! - 20 bricks dropped in a heap close their energy budget at every output time;
+//! - a model with a rolling part (`ContactLaw::rolling_coefficient`) decelerates a sphere rolling
+//!   on a board at 5/7 mu_r g;
 //! - in all these runs, every sub-contact has a finite, non-negative normal force within the
 //!   Coulomb cap.
 //!
@@ -18,7 +23,11 @@
 //! (`cargo test --release --test law_conformance -- --nocapture`).
 
 use talus_core::geometry::{MassProperties, SpheroPolyhedron};
-use talus_core::law::{build_law, contact_laws, ContactKinematics, ContactLawPlugin, ContactState};
+use std::collections::BTreeMap;
+use talus_core::law::{contact_laws, ContactKinematics, ContactState};
+use talus_core::model::{build_model, ModelSpec};
+use talus_core::params::ParamSpec;
+use talus_core::parts::{parts, Slot};
 use talus_core::{
     ContactLaw, ContactResponse, Inertia, Pose, Real, Rotation, ShapeRef, Simulation,
     SolverSettings, SubContact, Vector, Velocity,
@@ -34,7 +43,75 @@ const DENSITY: Real = 1700.0;
 const BLOCK: u16 = 0;
 const BOARD: u16 = 1;
 
-fn laws() -> Vec<&'static ContactLawPlugin> {
+/// One model the suite runs: a registered law, a part in its default composition, or a
+/// composition of a shipped scenario.
+struct Case {
+    name: String,
+    spec: ModelSpec,
+    /// The parts' examples merged.
+    example: BTreeMap<String, Real>,
+}
+
+impl Case {
+    fn new(name: String, spec: ModelSpec) -> Case {
+        let example = spec
+            .example_params()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        Case { name, spec, example }
+    }
+    /// Every parameter of the model once.
+    fn params(&self) -> Vec<ParamSpec> {
+        let all = self.spec.params().unwrap_or_else(|e| panic!("{}: {e}", self.name));
+        all.into_iter().map(|(p, _)| p).collect()
+    }
+    fn build(&self, given: &BTreeMap<String, Real>) -> Result<Box<dyn ContactLaw>, String> {
+        build_model(&self.spec, given)
+    }
+}
+
+fn spec(normal: &str, tangential: &str, rolling: Option<&str>) -> ModelSpec {
+    ModelSpec {
+        normal: normal.into(),
+        tangential: tangential.into(),
+        rolling: rolling.map(str::to_string),
+        twisting: None,
+    }
+}
+
+/// The compositions the shipped scenarios use (`law:` or `model:`), from every file of
+/// `scenarios/` that parses as a scenario (sweep and calibration files do not).
+fn scenario_compositions() -> Vec<(String, ModelSpec)> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).expect("scenarios/").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "ron") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"), &mut files);
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        let Ok(loaded) = talus_scenario::load(&f) else {
+            continue;
+        };
+        let s = &loaded.scenario;
+        let prep = s.preparation.iter().flat_map(|p| p.contacts.iter());
+        for c in s.contacts.iter().chain(prep) {
+            let (name, spec) = c
+                .spec()
+                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            out.push((name, spec));
+        }
+    }
+    out
+}
+
+fn laws() -> Vec<Case> {
     talus_plugins::link();
     let laws = contact_laws();
     let names: Vec<_> = laws.iter().map(|p| p.name).collect();
@@ -49,11 +126,31 @@ fn laws() -> Vec<&'static ContactLawPlugin> {
             "{expected} not registered: {names:?}"
         );
     }
-    laws
+    let mut cases: Vec<Case> = laws
+        .iter()
+        .map(|p| Case::new(p.name.to_string(), p.spec()))
+        .collect();
+    let mut more: Vec<(String, ModelSpec)> = Vec::new();
+    for n in parts(Slot::Normal) {
+        more.push((String::new(), spec(n.name, "coulomb-spring", None)));
+    }
+    for t in parts(Slot::Tangential) {
+        more.push((String::new(), spec("bilinear", t.name, None)));
+    }
+    for r in parts(Slot::Rolling) {
+        more.push((String::new(), spec("bilinear", "coulomb-spring", Some(r.name))));
+    }
+    more.extend(scenario_compositions());
+    for (_, s) in more {
+        if !cases.iter().any(|c| c.spec == s) {
+            cases.push(Case::new(s.name(), s));
+        }
+    }
+    cases
 }
 
-fn law(p: &ContactLawPlugin) -> Box<dyn ContactLaw> {
-    build_law(p.name, &p.example_params())
+fn law(p: &Case) -> Box<dyn ContactLaw> {
+    p.build(&p.example)
         .unwrap_or_else(|e| panic!("the example of `{}` does not build: {e}", p.name))
 }
 
@@ -81,7 +178,7 @@ impl Verdict {
 
 /// A simulation with the materials "block" and "board", the law of `p` between blocks and
 /// between a block and a board, on one thread.
-fn simulation(p: &ContactLawPlugin, gravity: Vector) -> Simulation {
+fn simulation(p: &Case, gravity: Vector) -> Simulation {
     let settings = SolverSettings {
         dt: DT,
         gravity,
@@ -89,8 +186,8 @@ fn simulation(p: &ContactLawPlugin, gravity: Vector) -> Simulation {
     };
     let mut sim = Simulation::new(settings, vec!["block".into(), "board".into()]).unwrap();
     sim.set_threads(1).unwrap();
-    sim.set_law(BLOCK, BOARD, p.name, law(p), false);
-    sim.set_law(BLOCK, BLOCK, p.name, law(p), false);
+    sim.set_law(BLOCK, BOARD, &p.name, law(p), false);
+    sim.set_law(BLOCK, BLOCK, &p.name, law(p), false);
     sim
 }
 
@@ -124,6 +221,18 @@ impl Block {
 
     /// Spawns it with its shape frame at `position`, turned by `r`, moving at `velocity`.
     fn spawn(&self, sim: &mut Simulation, position: Vector, r: Rotation, velocity: Vector) {
+        self.spawn_turning(sim, position, r, velocity, Vector::zeros());
+    }
+
+    /// As [`Block::spawn`], turning at `angular` (rad/s, world frame).
+    fn spawn_turning(
+        &self,
+        sim: &mut Simulation,
+        position: Vector,
+        r: Rotation,
+        velocity: Vector,
+        angular: Vector,
+    ) {
         let pose = Pose {
             position: position + r * self.mp.centre_of_mass,
             orientation: r * self.mp.principal_frame,
@@ -134,7 +243,7 @@ impl Block {
         };
         let v = Velocity {
             linear: velocity,
-            angular: Vector::zeros(),
+            angular,
         };
         sim.spawn_body(self.shape, BLOCK, pose, v, inertia);
     }
@@ -204,15 +313,32 @@ fn sane(sim: &Simulation, mu: Option<Real>) -> Result<usize, String> {
 #[test]
 fn every_law_declares_its_parameters_and_a_working_example() {
     let mut verdict = Verdict::default();
-    for p in laws() {
-        let name = p.name;
-        verdict.check(!p.summary.is_empty(), || format!("{name}: no summary"));
-        for (k, s) in p.params.iter().enumerate() {
+    for (slot, info) in Slot::ALL.iter().flat_map(|s| parts(*s).into_iter().map(move |p| (*s, p))) {
+        let name = format!("{} part {}", slot.name(), info.name);
+        verdict.check(!info.summary.is_empty(), || format!("{name}: no summary"));
+        for (k, s) in info.params.iter().enumerate() {
+            verdict.check(!info.params[..k].iter().any(|o| o.name == s.name), || {
+                format!("{name}.{}: declared twice", s.name)
+            });
+        }
+        for (n, _) in info.example {
+            verdict.check(info.params.iter().any(|s| s.name == *n), || {
+                format!("{name}: example names undeclared parameter `{n}`")
+            });
+        }
+    }
+    for law in contact_laws() {
+        verdict.check(!law.summary.is_empty(), || format!("{}: no summary", law.name));
+    }
+    for p in &laws() {
+        let name = p.name.as_str();
+        let params = p.params();
+        for (k, s) in params.iter().enumerate() {
             verdict.check(!s.unit.is_empty() && !s.meaning.is_empty(), || {
                 format!("{name}.{}: unit and meaning must be given", s.name)
             });
-            verdict.check(!p.params[..k].iter().any(|o| o.name == s.name), || {
-                format!("{name}.{}: declared twice", s.name)
+            verdict.check(!params[..k].iter().any(|o| o.name == s.name), || {
+                format!("{name}.{}: declared twice with different meanings", s.name)
             });
             if let Some(d) = s.default {
                 verdict.check(s.domain.contains(d), || {
@@ -229,12 +355,7 @@ fn every_law_declares_its_parameters_and_a_working_example() {
                 });
             }
         }
-        for (n, _) in p.example {
-            verdict.check(p.params.iter().any(|s| s.name == *n), || {
-                format!("{name}: example names undeclared parameter `{n}`")
-            });
-        }
-        let built = match build_law(name, &p.example_params()) {
+        let built = match p.build(&p.example) {
             Ok(l) => l,
             Err(e) => {
                 verdict
@@ -257,7 +378,7 @@ fn every_law_declares_its_parameters_and_a_working_example() {
         }
         println!(
             "{name:<16} {} parameters, max_stiffness {k:.4e} N/m, restitution {:?}, mu {:?}",
-            p.params.len(),
+            params.len(),
             built.predicted_restitution(7e-3, 1.0),
             built.friction_coefficient()
         );
@@ -272,9 +393,9 @@ fn every_law_declares_its_parameters_and_a_working_example() {
 fn parameters_outside_their_domain_are_refused() {
     let mut verdict = Verdict::default();
     let mut tried = 0;
-    for p in laws() {
-        let name = p.name;
-        for s in p.params {
+    for p in &laws() {
+        let name = p.name.as_str();
+        for s in p.params() {
             let d = s.domain;
             let mut bad = vec![Real::NAN];
             if d.min.is_finite() {
@@ -291,9 +412,9 @@ fn parameters_outside_their_domain_are_refused() {
             }
             for v in bad {
                 tried += 1;
-                let mut given = p.example_params();
+                let mut given = p.example.clone();
                 given.insert(s.name.to_string(), v);
-                match build_law(name, &given) {
+                match p.build(&given) {
                     Ok(_) => verdict
                         .failures
                         .push(format!("{name}.{} = {v} accepted (domain {d})", s.name)),
@@ -303,16 +424,16 @@ fn parameters_outside_their_domain_are_refused() {
                 }
             }
             if s.default.is_none() {
-                let mut given = p.example_params();
+                let mut given = p.example.clone();
                 given.remove(s.name);
-                verdict.check(build_law(name, &given).is_err(), || {
+                verdict.check(p.build(&given).is_err(), || {
                     format!("{name}: built without required `{}`", s.name)
                 });
             }
         }
-        let mut given = p.example_params();
+        let mut given = p.example.clone();
         given.insert("no_such_parameter".into(), 1.0);
-        verdict.check(build_law(name, &given).is_err(), || {
+        verdict.check(p.build(&given).is_err(), || {
             format!("{name}: unknown parameter accepted")
         });
     }
@@ -334,6 +455,7 @@ fn quasi_static(law: &dyn ContactLaw, share: Real) -> (Real, Real) {
         effective_mass: 6.25e-3,
         radii: [1e-3, 1e-3],
         stiffness_share: share,
+        ..ContactKinematics::head_on(0.0, 0.0)
     };
     let mut r = ContactResponse::default();
     for k in 1..=steps {
@@ -352,7 +474,7 @@ fn quasi_static(law: &dyn ContactLaw, share: Real) -> (Real, Real) {
 #[test]
 fn stiffness_share_scales_the_quasi_static_forces() {
     let mut verdict = Verdict::default();
-    for p in laws() {
+    for p in &laws() {
         let l = law(p);
         let (fn1, ft1) = quasi_static(l.as_ref(), 1.0);
         let (fn4, ft4) = quasi_static(l.as_ref(), 0.25);
@@ -393,7 +515,7 @@ struct Impact {
 
 /// A 10 mm sphere hits the board head-on at `v0` (m/s), gravity off; the touch falls at the
 /// fraction `phase` of a step. Runs step by step until the sphere has left the board.
-fn impact(p: &ContactLawPlugin, v0: Real, phase: Real) -> Result<(Impact, Real), String> {
+fn impact(p: &Case, v0: Real, phase: Real) -> Result<(Impact, Real), String> {
     let mut sim = simulation(p, Vector::zeros());
     add_board(&mut sim, 0.5, 0.0);
     let ball = Block::new(&mut sim, &SpheroPolyhedron::sphere(0.01).unwrap());
@@ -463,7 +585,7 @@ fn impact(p: &ContactLawPlugin, v0: Real, phase: Real) -> Result<(Impact, Real),
 fn single_normal_impact_rebounds_at_the_predicted_restitution() {
     let mut verdict = Verdict::default();
     let v0 = 1.0;
-    for p in laws() {
+    for p in &laws() {
         let mut worst = 0.0f64;
         let mut line = format!("{:<16}", p.name);
         for phase in [0.1, 0.5, 0.9] {
@@ -533,6 +655,7 @@ fn static_overlap(law: &dyn ContactLaw, load: Real, mass: Real) -> Result<Real, 
                 effective_mass: mass,
                 radii: [1e-3, 1e-3],
                 stiffness_share: 1.0,
+                ..ContactKinematics::head_on(0.0, 0.0)
             };
             r = law.respond(&kin, &mut st);
         }
@@ -560,7 +683,7 @@ fn static_overlap(law: &dyn ContactLaw, load: Real, mass: Real) -> Result<Real, 
 /// a drop from zero overlap, about half the static force, and ratchet down the slope).
 /// Returns the downhill acceleration between 0.05 and 0.2 s (m/s^2), the displacement along the
 /// slope (m) and the speed (m/s) at 0.2 s.
-fn incline(p: &ContactLawPlugin, tilt: Real) -> Result<(Real, Real, Real), String> {
+fn incline(p: &Case, tilt: Real) -> Result<(Real, Real, Real), String> {
     let mu = law(p).friction_coefficient();
     let mut sim = simulation(p, Vector::new(0.0, -G, 0.0));
     add_board(&mut sim, 2.0, tilt);
@@ -602,7 +725,7 @@ fn incline(p: &ContactLawPlugin, tilt: Real) -> Result<(Real, Real, Real), Strin
 #[test]
 fn brick_slides_above_and_sticks_below_the_friction_angle() {
     let mut verdict = Verdict::default();
-    for p in laws() {
+    for p in &laws() {
         let Some(mu) = law(p).friction_coefficient() else {
             println!("{}: no Coulomb coefficient; incline checks skipped", p.name);
             continue;
@@ -661,7 +784,7 @@ fn brick_slides_above_and_sticks_below_the_friction_angle() {
 #[test]
 fn heap_of_20_bricks_closes_its_energy_budget() {
     let mut verdict = Verdict::default();
-    for p in laws() {
+    for p in &laws() {
         let mu = law(p).friction_coefficient();
         let mut sim = simulation(p, Vector::new(0.0, -G, 0.0));
         add_board(&mut sim, 1.0, 0.0);
@@ -728,6 +851,59 @@ fn heap_of_20_bricks_closes_its_energy_budget() {
         );
         verdict.check(max_contacts > 20, || {
             format!("{}: only {max_contacts} sub-contacts at most", p.name)
+        });
+    }
+    verdict.done();
+}
+
+/// A 10 mm sphere launched rolling without slip at 0.35 m/s on a horizontal board, at the
+/// overlap that carries its weight, decelerates at 5/7 mu_r g (rolling moment mu_r R fn, R* = R
+/// on a face; (m + I / R^2) a = mu_r m g) between 0.05 and 0.3 s, within 2 % (tests/rolling.rs
+/// measures 0.03 % for the shipped parts; the margin covers the normal force's oscillation
+/// about m g for normal parts without damping); models without a rolling part are skipped.
+#[test]
+fn rolling_sphere_decelerates_at_the_rolling_coefficient() {
+    let mut verdict = Verdict::default();
+    for p in &laws() {
+        let Some(mu_r) = law(p).rolling_coefficient() else {
+            continue;
+        };
+        let mut sim = simulation(p, Vector::new(0.0, -G, 0.0));
+        add_board(&mut sim, 2.0, 0.0);
+        let ball = Block::new(&mut sim, &SpheroPolyhedron::sphere(0.01).unwrap());
+        let weight = ball.mp.mass * G;
+        let h = match static_overlap(law(p).as_ref(), weight, ball.mp.mass) {
+            Ok(h) => h,
+            Err(e) => {
+                verdict.failures.push(format!("{}: {e}", p.name));
+                continue;
+            }
+        };
+        let v0 = 0.35;
+        ball.spawn_turning(
+            &mut sim,
+            Vector::new(-0.3, 0.011 - h, 0.0),
+            Rotation::identity(),
+            Vector::new(v0, 0.0, 0.0),
+            Vector::new(0.0, 0.0, -v0 / 0.01),
+        );
+        sim.advance(5_000, &mut []);
+        let v1 = only_body(&sim).1.linear.x;
+        sim.advance(25_000, &mut []);
+        let v2 = only_body(&sim).1.linear.x;
+        if let Err(e) = sane(&sim, law(p).friction_coefficient()) {
+            verdict.failures.push(format!("{}: {e}", p.name));
+            continue;
+        }
+        let a = -(v2 - v1) / 0.25;
+        let expected = 5.0 / 7.0 * mu_r * G;
+        println!(
+            "{:<16} rolling: deceleration {a:.5} m/s2, 5/7 mu_r g = {expected:.5} ({:+.3} %)",
+            p.name,
+            100.0 * (a / expected - 1.0)
+        );
+        verdict.check((a - expected).abs() < 0.02 * expected, || {
+            format!("{}: rolling deceleration {a} m/s2, expected {expected}", p.name)
         });
     }
     verdict.done();
