@@ -7,6 +7,11 @@
 //! ([`model::ContactLawPlugin`]), with `inventory::submit!`. The core registers the parts every
 //! law shares: the `coulomb-spring` tangential part ([`law::tangential`]) and the two rolling
 //! parts ([`rolling`]).
+//!
+//! Files import only those before them: `params`, `energy`, `law`, `components`, `heap`,
+//! `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) -> [`views`] ->
+//! `simulation` (`mod`, `setup`, `queries`) -> [`observer`] -> `simulation/stepping`,
+//! [`driver`], [`snapshot`], [`packing`].
 
 pub mod components;
 pub mod driver;
@@ -22,7 +27,8 @@ pub mod parts;
 pub mod rolling;
 pub mod simulation;
 pub mod snapshot;
-mod verlet;
+mod solver;
+pub mod views;
 
 pub use components::*;
 pub use energy::{EnergyBudget, EnergyLedger};
