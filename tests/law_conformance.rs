@@ -22,8 +22,8 @@
 //! Each test runs every law and reports all failures at once; the measured figures are printed
 //! (`cargo test --release --test law_conformance -- --nocapture`).
 
-use talus_core::geometry::{MassProperties, SpheroPolyhedron};
 use std::collections::BTreeMap;
+use talus_core::geometry::{MassProperties, SpheroPolyhedron};
 use talus_core::law::{contact_laws, ContactKinematics, ContactState};
 use talus_core::model::{build_model, ModelSpec};
 use talus_core::params::ParamSpec;
@@ -57,11 +57,18 @@ impl Case {
         let example = spec
             .example_params()
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        Case { name, spec, example }
+        Case {
+            name,
+            spec,
+            example,
+        }
     }
     /// Every parameter of the model once.
     fn params(&self) -> Vec<ParamSpec> {
-        let all = self.spec.params().unwrap_or_else(|e| panic!("{}: {e}", self.name));
+        let all = self
+            .spec
+            .params()
+            .unwrap_or_else(|e| panic!("{}: {e}", self.name));
         all.into_iter().map(|(p, _)| p).collect()
     }
     fn build(&self, given: &BTreeMap<String, Real>) -> Result<Box<dyn ContactLaw>, String> {
@@ -92,7 +99,10 @@ fn scenario_compositions() -> Vec<(String, ModelSpec)> {
         }
     }
     let mut files = Vec::new();
-    walk(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"), &mut files);
+    walk(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"),
+        &mut files,
+    );
     files.sort();
     let mut out = Vec::new();
     for f in files {
@@ -102,9 +112,7 @@ fn scenario_compositions() -> Vec<(String, ModelSpec)> {
         let s = &loaded.scenario;
         let prep = s.preparation.iter().flat_map(|p| p.contacts.iter());
         for c in s.contacts.iter().chain(prep) {
-            let (name, spec) = c
-                .spec()
-                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let (name, spec) = c.spec().unwrap_or_else(|e| panic!("{}: {e}", f.display()));
             out.push((name, spec));
         }
     }
@@ -138,7 +146,10 @@ fn laws() -> Vec<Case> {
         more.push((String::new(), spec("bilinear", t.name, None)));
     }
     for r in parts(Slot::Rolling) {
-        more.push((String::new(), spec("bilinear", "coulomb-spring", Some(r.name))));
+        more.push((
+            String::new(),
+            spec("bilinear", "coulomb-spring", Some(r.name)),
+        ));
     }
     more.extend(scenario_compositions());
     for (_, s) in more {
@@ -313,7 +324,10 @@ fn sane(sim: &Simulation, mu: Option<Real>) -> Result<usize, String> {
 #[test]
 fn every_law_declares_its_parameters_and_a_working_example() {
     let mut verdict = Verdict::default();
-    for (slot, info) in Slot::ALL.iter().flat_map(|s| parts(*s).into_iter().map(move |p| (*s, p))) {
+    for (slot, info) in Slot::ALL
+        .iter()
+        .flat_map(|s| parts(*s).into_iter().map(move |p| (*s, p)))
+    {
         let name = format!("{} part {}", slot.name(), info.name);
         verdict.check(!info.summary.is_empty(), || format!("{name}: no summary"));
         for (k, s) in info.params.iter().enumerate() {
@@ -328,7 +342,9 @@ fn every_law_declares_its_parameters_and_a_working_example() {
         }
     }
     for law in contact_laws() {
-        verdict.check(!law.summary.is_empty(), || format!("{}: no summary", law.name));
+        verdict.check(!law.summary.is_empty(), || {
+            format!("{}: no summary", law.name)
+        });
     }
     for p in &laws() {
         let name = p.name.as_str();
@@ -903,7 +919,10 @@ fn rolling_sphere_decelerates_at_the_rolling_coefficient() {
             100.0 * (a / expected - 1.0)
         );
         verdict.check((a - expected).abs() < 0.02 * expected, || {
-            format!("{}: rolling deceleration {a} m/s2, expected {expected}", p.name)
+            format!(
+                "{}: rolling deceleration {a} m/s2, expected {expected}",
+                p.name
+            )
         });
     }
     verdict.done();

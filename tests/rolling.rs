@@ -24,7 +24,10 @@ fn static_overlap(t: f64) -> f64 {
 /// part `rolling` (and its extra parameters).
 fn rolling_on(t_deg: f64, v0: f64, rolling: &str, extra: &str) -> talus_scenario::Built {
     let t = t_deg.to_radians();
-    let (n, d) = (Vector::new(t.sin(), t.cos(), 0.0), Vector::new(t.cos(), -t.sin(), 0.0));
+    let (n, d) = (
+        Vector::new(t.sin(), t.cos(), 0.0),
+        Vector::new(t.cos(), -t.sin(), 0.0),
+    );
     let p = -d * 0.3 + n * (0.011 - static_overlap(t));
     let (v, w) = (d * v0, n.cross(&(d * v0)) / R); // rolling without slip: w = n x v / R
     let body = format!(
@@ -68,7 +71,10 @@ fn rolling_sphere_decelerates_at_5_7_mu_r_g_and_stops() {
         let v2 = speed_along(&b.sim, &Vector::x());
         let measured = -(v2 - v1) / 0.35;
         eprintln!("{part}: deceleration {measured:.5} m/s2, closed form {a:.5}");
-        assert!((measured - a).abs() < 0.01 * a, "{part}: {measured} m/s2 against {a}");
+        assert!(
+            (measured - a).abs() < 0.01 * a,
+            "{part}: {measured} m/s2 against {a}"
+        );
         // Until the speed vanishes (checked every 0.1 ms: 0.07 um of travel at most).
         while speed_along(&b.sim, &Vector::x()) > 0.0 {
             b.sim.advance(10, &mut []);
@@ -76,7 +82,10 @@ fn rolling_sphere_decelerates_at_5_7_mu_r_g_and_stops() {
         }
         let stop = only_body(&b.sim).0.position.x;
         let expected = v0 * v0 / (2.0 * a);
-        eprintln!("{part}: stopped after {:.5} m, closed form {expected:.5}", stop - x0);
+        eprintln!(
+            "{part}: stopped after {:.5} m, closed form {expected:.5}",
+            stop - x0
+        );
         assert!(
             ((stop - x0) - expected).abs() < 0.01 * expected,
             "{part}: stopped after {} m, expected {expected}",
@@ -95,7 +104,10 @@ fn rolling_sphere_decelerates_at_5_7_mu_r_g_and_stops() {
             vel.angular.norm()
         );
         assert!((pose.position.x - stop).abs() < 1e-6, "{part}: creeps");
-        assert!(vel.linear.norm() < 1e-3 && vel.angular.norm() < 0.1, "{part}: {vel:?}");
+        assert!(
+            vel.linear.norm() < 1e-3 && vel.angular.norm() < 0.1,
+            "{part}: {vel:?}"
+        );
     }
 }
 
@@ -119,11 +131,18 @@ fn on_an_incline_it_stops_below_mu_r_and_rolls_above() {
         }
         let at = stopped.unwrap_or_else(|| panic!("{part}: still rolling on 4 deg at 0.6 s"));
         let a = 5.0 / 7.0 * G * (MU_R * t.cos() - t.sin());
-        eprintln!("{part}: stopped on 4 deg at {:.3} s (closed form {:.3})", b.sim.time(), 0.1 / a);
+        eprintln!(
+            "{part}: stopped on 4 deg at {:.3} s (closed form {:.3})",
+            b.sim.time(),
+            0.1 / a
+        );
         b.sim.advance(10_000, &mut []);
         let (pose, vel, _) = only_body(&b.sim);
         eprintln!("{part}: then moved {:.2e} m", (pose.position - at).norm());
-        assert!((pose.position - at).norm() < 1e-6, "{part}: creeps on 4 deg");
+        assert!(
+            (pose.position - at).norm() < 1e-6,
+            "{part}: creeps on 4 deg"
+        );
         // Rocking on the undamped elastic-plastic spring, as on the flat board.
         assert!(vel.linear.norm() < 1e-3, "{part}: {vel:?}");
 
@@ -137,7 +156,10 @@ fn on_an_incline_it_stops_below_mu_r_and_rolls_above() {
         let measured = (v2 - v1) / 0.15;
         let a = 5.0 / 7.0 * G * (t.sin() - MU_R * t.cos());
         eprintln!("{part}: on 10 deg a = {measured:.5} m/s2, closed form {a:.5}");
-        assert!((measured - a).abs() < 0.01 * a, "{part}: {measured} m/s2 against {a}");
+        assert!(
+            (measured - a).abs() < 0.01 * a,
+            "{part}: {measured} m/s2 against {a}"
+        );
     }
 }
 
@@ -162,13 +184,15 @@ fn a_sliding_brick_is_unaffected_by_the_rolling_part() {
     let a = (v2 - v1) / 0.15;
     let expected = G * (45f64.to_radians().sin() - 0.46 * 45f64.to_radians().cos());
     let e = b.sim.budget();
-    let (friction, rolling) = e
-        .dissipation
-        .iter()
-        .fold((0.0, 0.0), |(f, r), p| (f + p.friction, r + p.rolling.unwrap_or(0.0)));
+    let (friction, rolling) = e.dissipation.iter().fold((0.0, 0.0), |(f, r), p| {
+        (f + p.friction, r + p.rolling.unwrap_or(0.0))
+    });
     eprintln!("brick with a rolling part: a = {a:.5} m/s2 ({expected:.5}); rolling {rolling:.2e} J, friction {friction:.2e} J");
     assert!((a - expected).abs() < 0.01 * expected, "a = {a}");
-    assert!(rolling.abs() < 1e-6 * friction, "rolling {rolling} J, friction {friction} J");
+    assert!(
+        rolling.abs() < 1e-6 * friction,
+        "rolling {rolling} J, friction {friction} J"
+    );
 }
 
 /// Sums the rolling dissipation every sub-contact books at every step (J), into a total the
@@ -193,10 +217,18 @@ impl Observer for RollingSum {
 fn heap_with_rolling_resistance_closes_its_budget() {
     let model = "model: (normal: \"bilinear\", tangential: \"coulomb-spring\", rolling: \"constant-torque\"),";
     let edits = [
-        ("law: \"bilinear\", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)",
-         &*format!("{model} params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46, mu_r: 0.1)")),
-        ("law: \"bilinear\", params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86)",
-         &*format!("{model} params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86, mu_r: 0.1)")),
+        (
+            "law: \"bilinear\", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)",
+            &*format!(
+                "{model} params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46, mu_r: 0.1)"
+            ),
+        ),
+        (
+            "law: \"bilinear\", params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86)",
+            &*format!(
+                "{model} params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86, mu_r: 0.1)"
+            ),
+        ),
     ];
     let mut b = build("heap-50.ron", &edits);
     let e0 = b.sim.budget().total();
@@ -210,7 +242,11 @@ fn heap_with_rolling_resistance_closes_its_budget() {
         b.sim.advance((0.01 / dt).round() as u64, &mut observers);
         let e = b.sim.budget();
         worst = worst.max((e.total() - e0).abs() / pe0);
-        booked = e.dissipation.iter().map(|d| d.rolling.unwrap_or(0.0)).sum::<f64>();
+        booked = e
+            .dissipation
+            .iter()
+            .map(|d| d.rolling.unwrap_or(0.0))
+            .sum::<f64>();
     }
     let end = b.sim.budget();
     let summed = *sum.lock().unwrap();
@@ -220,6 +256,12 @@ fn heap_with_rolling_resistance_closes_its_budget() {
         end.dissipated()
     );
     assert!(worst < 1e-3, "energy balance error {worst}");
-    assert!(booked > 1e-4 * end.dissipated(), "rolling dissipation {booked} J");
-    assert!((summed - booked).abs() < 1e-9 * booked, "{summed} against {booked}");
+    assert!(
+        booked > 1e-4 * end.dissipated(),
+        "rolling dissipation {booked} J"
+    );
+    assert!(
+        (summed - booked).abs() < 1e-9 * booked,
+        "{summed} against {booked}"
+    );
 }

@@ -24,6 +24,10 @@ pub struct BenchOptions {
     /// Level-1 and level-2 Verlet margins (m).
     pub pair_margin: f64,
     pub subcontact_margin: f64,
+    /// A rolling part added to both laws for the timed steps (`constant-torque`,
+    /// `elastic-plastic`, mu_r = 0.1, kr = 0.1 N m/rad), or none: what rolling resistance costs.
+    /// The prepared state is the same.
+    pub rolling: Option<String>,
 }
 
 /// What `talus bench` prints.
@@ -35,6 +39,8 @@ struct BenchResult {
     dt: f64,
     pair_margin: f64,
     subcontact_margin: f64,
+    /// The rolling part of the timed steps, if any.
+    rolling: Option<String>,
     wall_s: f64,
     body_steps_per_s: f64,
     /// Candidate sub-contacts (level 2) and active ones, at the end.
@@ -68,8 +74,27 @@ struct BenchResult {
     prepared_state: String,
 }
 
-/// The bench's scenario for `n` bricks: a block of bricks above a 45 deg board, as RON text.
-pub fn scenario_text(n: usize, pair_margin: f64, subcontact_margin: f64) -> String {
+/// The bench's scenario for `n` bricks: a block of bricks above a 45 deg board, as RON text;
+/// with `rolling`, the laws are the same bilinear parts with that rolling part added.
+pub fn scenario_text(
+    n: usize,
+    pair_margin: f64,
+    subcontact_margin: f64,
+    rolling: Option<&str>,
+) -> String {
+    let (law, extra) = match rolling {
+        None => ("law: \"bilinear\"".to_string(), ""),
+        Some(r) => (
+            format!(
+                "model: (normal: \"bilinear\", tangential: \"coulomb-spring\", rolling: \"{r}\")"
+            ),
+            if r == "elastic-plastic" {
+                ", mu_r: 0.1, kr: 0.1"
+            } else {
+                ", mu_r: 0.1"
+            },
+        ),
+    };
     let side = ((n as f64 / 10.0).sqrt().ceil() as usize).max(1);
     let layers = n.div_ceil(side * side);
     format!(
@@ -95,8 +120,8 @@ pub fn scenario_text(n: usize, pair_margin: f64, subcontact_margin: f64) -> Stri
                 random_orientation_seed: 7, max_tilt_deg: 15.0),
     ],
     contacts: [
-        (materials: ("brick", "forex"), law: "bilinear", params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46)),
-        (materials: ("brick", "brick"), law: "bilinear", params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86)),
+        (materials: ("brick", "forex"), {law}, params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46{extra})),
+        (materials: ("brick", "brick"), {law}, params: (kn: 1e5, en2: 0.13, kt_over_kn: 0.27, mu: 0.86{extra})),
     ],
 )"#,
         half = (side - 1) as f64 * 0.0365 / 2.0
@@ -105,9 +130,12 @@ pub fn scenario_text(n: usize, pair_margin: f64, subcontact_margin: f64) -> Stri
 
 /// Runs the bench; prints the JSON object on stdout.
 pub fn bench(opts: &BenchOptions) -> Result<(), String> {
-    let text = scenario_text(opts.bodies, opts.pair_margin, opts.subcontact_margin);
+    let (n, pm, sm) = (opts.bodies, opts.pair_margin, opts.subcontact_margin);
     let file = Path::new("bench.ron");
-    let loaded = talus_scenario::parse(&text, file).map_err(|e| e.to_string())?;
+    let parse = |rolling: Option<&str>| {
+        talus_scenario::parse(&scenario_text(n, pm, sm, rolling), file).map_err(|e| e.to_string())
+    };
+    let loaded = parse(opts.rolling.as_deref())?;
     std::fs::create_dir_all(&opts.cache).map_err(|e| format!("{}: {e}", opts.cache.display()))?;
     let cached = opts.cache.join(format!("pour-{}.json", opts.bodies));
     if !cached.exists() {
@@ -116,7 +144,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
             opts.bodies,
             cached.display()
         );
-        let mut prep = loaded.build().map_err(|e| e.to_string())?;
+        let mut prep = parse(None)?.build().map_err(|e| e.to_string())?;
         prep.sim
             .set_threads(opts.threads)
             .map_err(|e| e.to_string())?;
@@ -157,6 +185,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         dt: built.sim.settings().dt,
         pair_margin: opts.pair_margin,
         subcontact_margin: opts.subcontact_margin,
+        rolling: opts.rolling.clone(),
         wall_s: wall,
         body_steps_per_s: bodies as f64 * opts.steps as f64 / wall,
         candidate_subcontacts: cands,

@@ -95,6 +95,10 @@ enum Command {
         /// Level-2 Verlet margin (m).
         #[arg(long, default_value_t = 5e-4)]
         subcontact_margin: f64,
+        /// Add this rolling part to both laws for the timed steps (`constant-torque`,
+        /// `elastic-plastic`), to measure what rolling resistance costs.
+        #[arg(long)]
+        rolling: Option<String>,
     },
     /// Measure the fabric of a packing (orientations, coordination number, solid fraction
     /// profile); writes <packing>-fabric.json and -fabric.md beside it.
@@ -137,6 +141,7 @@ fn main() -> ExitCode {
             cache,
             pair_margin,
             subcontact_margin,
+            rolling,
         } => {
             let opts = talus::bench::BenchOptions {
                 bodies,
@@ -145,6 +150,7 @@ fn main() -> ExitCode {
                 cache,
                 pair_margin,
                 subcontact_margin,
+                rolling,
             };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -260,7 +266,10 @@ fn plugins_text() -> String {
             p.name,
             one_line(p.summary),
             composed.join(", "),
-            describe(&p.params().unwrap_or_else(|e| panic!("law `{}`: {e}", p.name)))
+            describe(
+                &p.params()
+                    .unwrap_or_else(|e| panic!("law `{}`: {e}", p.name))
+            )
         );
     }
     s += "Contact-model parts (`model: (normal: \"...\", tangential: \"...\", rolling: \"...\")`, \
@@ -271,9 +280,18 @@ fn plugins_text() -> String {
           R* = r, vertex-vertex, vertex-edge and edge-edge r_i r_j / (r_i + r_j)\n";
     for slot in Slot::ALL {
         let list = parts(slot);
-        s += &format!("  {} parts:{}\n", slot.name(), if list.is_empty() { " none yet" } else { "" });
+        s += &format!(
+            "  {} parts:{}\n",
+            slot.name(),
+            if list.is_empty() { " none yet" } else { "" }
+        );
         for p in list {
-            s += &format!("    {} - {}\n{}", p.name, one_line(p.summary), describe(p.params));
+            s += &format!(
+                "    {} - {}\n{}",
+                p.name,
+                one_line(p.summary),
+                describe(p.params)
+            );
         }
     }
     s += "Observers:\n";

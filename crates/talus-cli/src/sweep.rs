@@ -109,7 +109,12 @@ fn pair_matches(node: &Node, a: &str, b: &str) -> bool {
 }
 
 fn render_contact(c: &ContactDef) -> Result<String, String> {
-    let bad = || format!("contact ({}, {}): parameters must be numbers", c.materials.0, c.materials.1);
+    let bad = || {
+        format!(
+            "contact ({}, {}): parameters must be numbers",
+            c.materials.0, c.materials.1
+        )
+    };
     let render = |v: &ron::Value| -> Result<String, String> {
         let ron::Value::Map(m) = v else {
             return Err(format!(
@@ -119,7 +124,9 @@ fn render_contact(c: &ContactDef) -> Result<String, String> {
         };
         let mut params = Vec::new();
         for (k, v) in m.iter() {
-            let ron::Value::String(k) = k else { return Err(bad()) };
+            let ron::Value::String(k) = k else {
+                return Err(bad());
+            };
             match v {
                 ron::Value::Number(n) => params.push(format!("{k}: {:?}", n.into_f64())),
                 // A part's own parameters, `rolling: (mu: 0.1)`: numbers only.

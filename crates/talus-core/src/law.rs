@@ -347,8 +347,19 @@ pub mod tangential {
 
     impl TangentialPart for CoulombSpring {
         #[inline]
-        fn step(&self, kin: &ContactKinematics, st: &ContactState, n: &NormalStep) -> TangentialStep {
-            spring_coulomb(kin, st, self.kt_over_kn * n.stiffness, 1.0, self.mu * n.force)
+        fn step(
+            &self,
+            kin: &ContactKinematics,
+            st: &ContactState,
+            n: &NormalStep,
+        ) -> TangentialStep {
+            spring_coulomb(
+                kin,
+                st,
+                self.kt_over_kn * n.stiffness,
+                1.0,
+                self.mu * n.force,
+            )
         }
 
         fn max_stiffness(&self, normal_reference: Real) -> Real {

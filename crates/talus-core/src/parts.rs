@@ -81,8 +81,12 @@ pub struct MomentStep {
 pub trait RollingPart: Send + Sync + std::fmt::Debug {
     /// The new moment from the history of `state` (`rolling_moment`, `stored_rolling`) and the
     /// new normal step.
-    fn step(&self, kin: &ContactKinematics, state: &ContactState, normal: &NormalStep)
-        -> MomentStep;
+    fn step(
+        &self,
+        kin: &ContactKinematics,
+        state: &ContactState,
+        normal: &NormalStep,
+    ) -> MomentStep;
 
     /// The rolling resistance coefficient `mu_r` (pure number), if the part has one.
     fn rolling_coefficient(&self) -> Option<Real> {
@@ -159,7 +163,12 @@ impl Slot {
     }
 
     /// Every slot, in the order a step calls them.
-    pub const ALL: [Slot; 4] = [Slot::Normal, Slot::Tangential, Slot::Rolling, Slot::Twisting];
+    pub const ALL: [Slot; 4] = [
+        Slot::Normal,
+        Slot::Tangential,
+        Slot::Rolling,
+        Slot::Twisting,
+    ];
 }
 
 /// The registered parts of one slot, sorted by name.

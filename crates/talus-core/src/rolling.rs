@@ -202,7 +202,11 @@ mod tests {
         let mut st = ContactState::default();
         let cap = 0.2 * 0.01 * 1.0;
         let first = part.step(&kin, &st, &normal(1.0));
-        assert!((first.moment.z + cap).abs() < 1e-15 * cap, "{:?}", first.moment);
+        assert!(
+            (first.moment.z + cap).abs() < 1e-15 * cap,
+            "{:?}",
+            first.moment
+        );
         st.rolling_moment = first.moment;
         st.stored_rolling = first.stored;
         let second = part.step(&kin, &st, &normal(1.0));
@@ -226,7 +230,10 @@ mod tests {
     /// angle returns every joule it took.
     #[test]
     fn elastic_spring_returns_its_energy() {
-        let part = ElasticPlastic { kr: 0.1, mu_r: 10.0 };
+        let part = ElasticPlastic {
+            kr: 0.1,
+            mu_r: 10.0,
+        };
         let mut st = ContactState::default();
         let mut dissipated = 0.0;
         for w in [1.0, 1.0, 1.0, -1.0, -1.0, -1.0] {

@@ -577,7 +577,11 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
             let mut rows = rows;
             if let Some(r) = en.rolling.get(k) {
                 // Rolling resistance is not one of the paper's kinds.
-                let run = if total > 0.0 { 100.0 * r / total } else { f64::NAN };
+                let run = if total > 0.0 {
+                    100.0 * r / total
+                } else {
+                    f64::NAN
+                };
                 rows.push(vec![
                     "rolling resistance".into(),
                     "-".into(),

@@ -149,8 +149,11 @@ mod tests {
     /// The part's force along +y after one step, its state written back as the model does.
     fn respond(law: &Bilinear, kin: &ContactKinematics, st: &mut ContactState) -> (Real, Real) {
         let n = law.step(kin, st);
-        let dissipated = talus_core::law::trapezoid_work(st.normal_force, n.force, talus_core::law::normal_approach(kin))
-            - (n.stored - st.stored_normal);
+        let dissipated = talus_core::law::trapezoid_work(
+            st.normal_force,
+            n.force,
+            talus_core::law::normal_approach(kin),
+        ) - (n.stored - st.stored_normal);
         st.overlap = kin.overlap;
         st.normal_force = n.force;
         st.extra = n.extra;

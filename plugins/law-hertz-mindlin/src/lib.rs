@@ -409,7 +409,10 @@ mod tests {
     /// The composition `hertz-mindlin`, built from its parts.
     fn law(e: Real) -> ContactModel {
         let h = hertz(e);
-        let mindlin = Mindlin { elastic: h.elastic, mu: 0.46 };
+        let mindlin = Mindlin {
+            elastic: h.elastic,
+            mu: 0.46,
+        };
         ContactModel::new(Box::new(h), Box::new(mindlin), None)
     }
 
@@ -452,13 +455,19 @@ mod tests {
         let v = hm / n as Real / 1e-5;
         for k in 1..=n {
             let h = hm * k as Real / n as Real;
-            dissipated += l.respond(&kin(h, Vector::y() * -v, radii), &mut st).dissipated_normal;
+            dissipated += l
+                .respond(&kin(h, Vector::y() * -v, radii), &mut st)
+                .dissipated_normal;
         }
         for k in (1..n).rev() {
             let h = hm * k as Real / n as Real;
-            dissipated += l.respond(&kin(h, Vector::y() * v, radii), &mut st).dissipated_normal;
+            dissipated += l
+                .respond(&kin(h, Vector::y() * v, radii), &mut st)
+                .dissipated_normal;
         }
-        let r = part.elastic.reduced_radius(&kin(hm, Vector::zeros(), radii));
+        let r = part
+            .elastic
+            .reduced_radius(&kin(hm, Vector::zeros(), radii));
         let e_star = part.elastic.e_star;
         let e_top = 8.0 / 15.0 * e_star * r.sqrt() * hm.powf(2.5);
         assert!(dissipated.abs() < 1e-5 * e_top, "{dissipated} of {e_top}");

@@ -217,7 +217,10 @@ mod tests {
             e: 0.3,
             zeta: damping_ratio(0.3),
         };
-        let spring = talus_core::law::tangential::CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        let spring = talus_core::law::tangential::CoulombSpring {
+            kt_over_kn: 0.42,
+            mu: 0.46,
+        };
         let law = talus_core::model::ContactModel::new(Box::new(part), Box::new(spring), None);
         let mut st = ContactState::default();
         let kin = |h: Real, vn: Real| ContactKinematics {

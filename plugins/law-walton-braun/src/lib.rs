@@ -154,7 +154,10 @@ mod tests {
 
     /// The law `walton-braun`: this part with the core's Coulomb spring.
     fn model() -> ContactModel {
-        let spring = CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        let spring = CoulombSpring {
+            kt_over_kn: 0.42,
+            mu: 0.46,
+        };
         ContactModel::new(Box::new(LAW), Box::new(spring), None)
     }
 

@@ -36,7 +36,11 @@ pub fn header(b: &EnergyBudget) -> String {
         );
         // Only pairs whose model has a rolling part (older files keep their columns).
         if d.rolling.is_some() {
-            let _ = write!(h, ",dissipated_rolling_{0}_{1}_J", d.materials[0], d.materials[1]);
+            let _ = write!(
+                h,
+                ",dissipated_rolling_{0}_{1}_J",
+                d.materials[0], d.materials[1]
+            );
         }
     }
     h.push_str(",dissipated_total_J,balance_error_J\n");

@@ -145,7 +145,10 @@ mod tests {
             kn: 1e5,
             ku: 1e5 / (e * e),
         };
-        let spring = CoulombSpring { kt_over_kn: 0.42, mu: 0.46 };
+        let spring = CoulombSpring {
+            kt_over_kn: 0.42,
+            mu: 0.46,
+        };
         ContactModel::new(Box::new(part), Box::new(spring), None)
     }
 

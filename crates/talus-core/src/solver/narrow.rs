@@ -267,7 +267,11 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.set_flags(true, false);
                 slot.point = g.point;
-                slot.dissipated = [r.dissipated_normal, r.dissipated_friction, r.dissipated_rolling];
+                slot.dissipated = [
+                    r.dissipated_normal,
+                    r.dissipated_friction,
+                    r.dissipated_rolling,
+                ];
                 force += r.force;
                 moment += g.point.cross(&r.force);
                 if entry.moment {
