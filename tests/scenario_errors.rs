@@ -135,3 +135,41 @@ fn no_panic_on_garbage() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// A composed model: an unknown part and an unknown parameter are refused on one line that
+/// names the file and the line of the model or of the parameter.
+#[test]
+fn composed_model_errors_name_their_line() {
+    let name = "sphere-rolling-resistance.ron";
+    for (from, to, tag, expect, needle) in [
+        (
+            "rolling: \"constant-torque\"",
+            "rolling: \"constant-torq\"",
+            "part",
+            "unknown rolling part `constant-torq`; known rolling parts: constant-torque, elastic-plastic",
+            "model:",
+        ),
+        (
+            "mu_r: 0.1)",
+            "mu_r: 0.1, mu_rr: 1.0)",
+            "param",
+            "unknown parameter `mu_rr`",
+            "mu_rr",
+        ),
+        (
+            "mu_r: 0.1)",
+            "mu_r: 0.1, twisting: (mu_t: 1.0))",
+            "slot",
+            "unknown parameter `twisting.mu_t`",
+            "mu_t",
+        ),
+    ] {
+        let path = broken(name, from, to, tag);
+        let (code, err) = talus(&["check", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{tag}: {err}");
+        assert!(err.contains(expect), "{tag}: {err}");
+        let line = line_of(&path, needle);
+        assert!(err.contains(&format!("{tag}.ron:{line}:")), "{tag}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{tag}: {err}");
+    }
+}

@@ -339,3 +339,165 @@ pub fn build_model(
 ) -> Result<Box<dyn ContactLaw>, String> {
     Ok(Box::new(ContactModel::build(spec, given)?))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::tangential::{CoulombSpring, MU};
+    use crate::law::NormalStep;
+    use crate::params::Domain;
+    use crate::parts::{MomentStep, NormalPartPlugin, RollingPartPlugin};
+
+    /// A normal part for these tests only: a linear spring.
+    #[derive(Debug)]
+    struct Spring(Real);
+
+    impl NormalPart for Spring {
+        fn step(&self, kin: &ContactKinematics, _: &ContactState) -> NormalStep {
+            NormalStep {
+                force: self.0 * kin.overlap,
+                stored: 0.5 * self.0 * kin.overlap * kin.overlap,
+                extra: [0.0; 2],
+                stiffness: self.0,
+            }
+        }
+        fn max_stiffness(&self) -> Real {
+            self.0
+        }
+        fn reference_stiffness(&self) -> Real {
+            self.0
+        }
+    }
+
+    /// A rolling part for these tests only, declaring `mu` with another meaning than the
+    /// friction coefficient, and the friction coefficient itself under `mu` too (shared).
+    #[derive(Debug)]
+    struct Idle;
+
+    impl RollingPart for Idle {
+        fn step(&self, _: &ContactKinematics, _: &ContactState, _: &NormalStep) -> MomentStep {
+            MomentStep::default()
+        }
+    }
+
+    inventory::submit! {
+        NormalPartPlugin {
+            info: PartInfo {
+                name: "test-spring",
+                summary: "linear spring (unit tests of the model)",
+                params: &[ParamSpec {
+                    name: "kn",
+                    unit: "N/m",
+                    meaning: "stiffness",
+                    domain: Domain::POSITIVE,
+                    default: None,
+                }],
+                example: &[("kn", 1e5)],
+            },
+            build: |p| Ok(Box::new(Spring(p.get("kn")))),
+        }
+    }
+
+    inventory::submit! {
+        RollingPartPlugin {
+            info: PartInfo {
+                name: "test-ambiguous",
+                summary: "declares `mu` as something else (unit tests of the model)",
+                params: &[ParamSpec {
+                    name: "mu",
+                    unit: "N m",
+                    meaning: "not a friction coefficient",
+                    domain: Domain::NON_NEGATIVE,
+                    default: None,
+                }],
+                example: &[],
+            },
+            build: |_| Ok(Box::new(Idle)),
+        }
+    }
+
+    inventory::submit! {
+        RollingPartPlugin {
+            info: PartInfo {
+                name: "test-shared",
+                summary: "declares the friction coefficient too (unit tests of the model)",
+                params: &[MU],
+                example: &[],
+            },
+            build: |_| Ok(Box::new(Idle)),
+        }
+    }
+
+    fn spec(rolling: &str) -> ModelSpec {
+        ModelSpec {
+            normal: "test-spring".into(),
+            tangential: "coulomb-spring".into(),
+            rolling: Some(rolling.into()),
+            twisting: None,
+        }
+    }
+
+    fn given(kv: &[(&str, Real)]) -> BTreeMap<String, Real> {
+        kv.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+    }
+
+    /// A name two parts declare with the same unit and meaning feeds both; one they declare
+    /// differently is refused unless written `slot.name`; unknown names and slots are refused.
+    #[test]
+    fn parameters_are_split_among_the_parts() {
+        let base = [("kn", 1e5), ("kt_over_kn", 0.4)];
+        let split = split_params(
+            &spec("test-shared"),
+            &given(&[base[0], base[1], ("mu", 0.5)]),
+        );
+        let split = split.unwrap();
+        assert_eq!(split[1].get("mu"), Some(&0.5));
+        assert_eq!(split[2].get("mu"), Some(&0.5));
+
+        let ambiguous = given(&[base[0], base[1], ("mu", 0.5)]);
+        let e = split_params(&spec("test-ambiguous"), &ambiguous).unwrap_err();
+        assert!(
+            e.contains("`mu` is ambiguous") && e.contains("rolling: (...)"),
+            "{e}"
+        );
+        let qualified = given(&[
+            base[0],
+            base[1],
+            ("tangential.mu", 0.5),
+            ("rolling.mu", 2.0),
+        ]);
+        let split = split_params(&spec("test-ambiguous"), &qualified).unwrap();
+        assert_eq!(split[1].get("mu"), Some(&0.5));
+        assert_eq!(split[2].get("mu"), Some(&2.0));
+        assert!(ContactModel::build(&spec("test-ambiguous"), &qualified).is_ok());
+
+        let e = split_params(&spec("test-shared"), &given(&[("kn", 1.0), ("nu", 1.0)]));
+        assert!(e.unwrap_err().contains("unknown parameter `nu`"));
+        let e = split_params(&spec("test-shared"), &given(&[("bogus.kn", 1.0)]));
+        assert!(e.unwrap_err().contains("`bogus` is not a slot"));
+    }
+
+    /// The composed model adds the parts' forces and books each part's energy: with a linear
+    /// spring and the Coulomb spring, a head-on load is elastic and the state is the parts'.
+    #[test]
+    fn the_model_calls_each_part_once_and_books_their_energy() {
+        let model = ContactModel::new(
+            Box::new(Spring(1e5)),
+            Box::new(CoulombSpring {
+                kt_over_kn: 0.4,
+                mu: 0.5,
+            }),
+            None,
+        );
+        let mut st = ContactState::default();
+        let r = model.respond(&ContactKinematics::head_on(1e-6, -0.1), &mut st);
+        // 1e5 N/m x 1 um, to rounding.
+        assert!((r.force.y - 0.1).abs() < 1e-15 && st.normal_force == r.force.y);
+        assert!((st.stored_normal - 0.5 * 1e5 * 1e-12).abs() < 1e-22);
+        // Trapezoid work 0.05 N x 1 um minus the 0.05 uJ stored: nothing dissipated.
+        assert!(r.dissipated_normal.abs() < 1e-21, "{}", r.dissipated_normal);
+        assert_eq!(model.max_stiffness(), 1e5);
+        assert!(!model.has_moment());
+        assert_eq!(model.friction_coefficient(), Some(0.5));
+    }
+}

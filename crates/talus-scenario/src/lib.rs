@@ -568,9 +568,13 @@ impl Loaded {
                     .keys()
                     .find(|p| e.contains(&format!("`{p}`")))
                     .map(|p| p.as_str());
-                if let Some(p) = named {
-                    needles.push("params");
-                    needles.extend(p.split('.'));
+                match named {
+                    Some(p) => {
+                        needles.push("params");
+                        needles.extend(p.split('.'));
+                    }
+                    // An unknown part, or a refusal of the whole model: at `model` or `law`.
+                    None => needles.push(if c.model.is_some() { "model" } else { "law" }),
                 }
                 let what = match &c.law {
                     Some(l) => format!("law `{l}`"),
