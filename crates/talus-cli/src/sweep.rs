@@ -195,7 +195,7 @@ const RUN_ONLY: &[&str] = &[
 ];
 
 /// Whether setting `path` changes the packing a preparation pours: not for the fields the pour
-/// does not read, a support's removal time (the pour keeps the gate closed), or a contact pair
+/// does not read, a support's motion or removal time (the pour keeps the gate closed), or a contact pair
 /// the preparation gives a law of its own; yes for everything else.
 fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
     if root.field("preparation").is_none() {
@@ -205,7 +205,12 @@ fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
     if RUN_ONLY.contains(&head) {
         return false;
     }
-    if head == "supports" && path.ends_with(".removed_at") {
+    // The pour holds every support still and in place: their motion and removal are the run's.
+    if head == "supports"
+        && [".removed_at", ".velocity", ".angular_velocity"]
+            .iter()
+            .any(|f| path.ends_with(f))
+    {
         return false;
     }
     if head == "contacts" {
@@ -314,10 +319,14 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                 e.replace(node, text);
             }
             if let Some(s) = seed {
-                for l in &lattices {
+                // The k-th lattice of the base gets seed + k 2^32: two lattices of one pour (the
+                // courses of a pile, say) draw different orientations, and no lattice of one
+                // run draws those of another run's (seeds below 2^32).
+                for (k, l) in lattices.iter().enumerate() {
+                    let s = s.wrapping_add((k as u64) << 32).to_string();
                     match l.field("random_orientation_seed") {
-                        Some(n) => e.replace(n, s.to_string()),
-                        None => e.add_field(base, l, "random_orientation_seed", &s.to_string()),
+                        Some(n) => e.replace(n, s),
+                        None => e.add_field(base, l, "random_orientation_seed", &s),
                     }
                 }
             }
