@@ -121,7 +121,7 @@ fn scenario_compositions() -> Vec<(String, ModelSpec)> {
 
 fn laws() -> Vec<Case> {
     talus_plugins::link();
-    let laws = contact_laws();
+    let laws = contact_laws().expect("no law registered twice").to_vec();
     let names: Vec<_> = laws.iter().map(|p| p.name).collect();
     for expected in [
         "bilinear",
@@ -341,7 +341,7 @@ fn every_law_declares_its_parameters_and_a_working_example() {
             });
         }
     }
-    for law in contact_laws() {
+    for law in contact_laws().expect("no law registered twice") {
         verdict.check(!law.summary.is_empty(), || {
             format!("{}: no summary", law.name)
         });

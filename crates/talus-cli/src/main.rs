@@ -113,6 +113,11 @@ fn main() -> ExitCode {
     talus_core::heap::single_heap();
     talus_plugins::link();
     let cli = Cli::parse();
+    // Two plugins of one name stop every command, naming both crates.
+    if let Err(e) = talus_core::check_registries() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     match cli.command {
         Command::Run {
             scenario,
@@ -254,7 +259,10 @@ fn plugins_text() -> String {
     use talus_core::parts::{parts, Slot};
     let one_line = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
     let mut s = String::from("Contact laws (named compositions of parts; `law: \"name\"`):\n");
-    for p in talus_core::law::contact_laws() {
+    // `main` checked the registries before any command ran.
+    let laws = talus_core::law::contact_laws().unwrap_or_default();
+    let observers = talus_core::observer::observers().unwrap_or_default();
+    for p in laws {
         let spec = p.spec();
         let composed: Vec<String> = spec
             .slots()
@@ -295,7 +303,7 @@ fn plugins_text() -> String {
         }
     }
     s += "Observers:\n";
-    for p in talus_core::observer::observers() {
+    for p in observers {
         s += &format!(
             "  {} - {}\n{}",
             p.name,

@@ -7,11 +7,13 @@
 //! ([`model::ContactLawPlugin`]), with `inventory::submit!`. The core registers the parts every
 //! law shares: the `coulomb-spring` tangential part ([`law::tangential`]) and the two rolling
 //! parts ([`rolling`]).
+//! Every registration carries its `origin: talus_core::origin!()` naming the crate, so that two
+//! registrations of one name are refused (see [`registry`] and [`check_registries`]).
 //!
-//! Files import only those before them: `params`, `energy`, `law`, `components`, `heap`,
-//! `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) -> [`views`] ->
-//! `simulation` (`mod`, `setup`, `queries`) -> [`observer`] -> `simulation/stepping`,
-//! [`driver`], [`snapshot`], [`packing`].
+//! Files import only those before them: `params`, [`registry`], `energy`, `law`, `components`,
+//! `heap`, `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) ->
+//! [`views`] -> `simulation` (`mod`, `setup`, `queries`) -> [`observer`] ->
+//! `simulation/stepping`, [`driver`], [`snapshot`], [`packing`].
 
 pub mod components;
 pub mod driver;
@@ -24,6 +26,7 @@ pub mod output;
 pub mod packing;
 pub mod params;
 pub mod parts;
+pub mod registry;
 pub mod rolling;
 pub mod simulation;
 pub mod snapshot;
@@ -41,3 +44,18 @@ pub use talus_geometry::{Real, Rotation, Vector};
 
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
+
+/// Reads every plugin registry (contact laws, observers) and refuses duplicate names: what the
+/// command line calls at start-up, so that a clash stops every command, not only those that
+/// look the name up. The error names each clashing name with the crates that register it.
+pub fn check_registries() -> Result<(), String> {
+    let errors: Vec<String> = [law::contact_laws().err(), observer::observers().err()]
+        .into_iter()
+        .flatten()
+        .collect();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("\n"))
+    }
+}

@@ -127,6 +127,7 @@ talus_core::inventory::submit! {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "bilinear",
+        origin: talus_core::origin!(),
         summary: "the paper's law (Richefeu et al. 2012): loading kn, unloading on en2 kn h, \
                   tangential spring kt = kt_over_kn kn capped by mu fn",
         normal: "bilinear",

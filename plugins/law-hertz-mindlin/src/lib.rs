@@ -367,6 +367,7 @@ talus_core::inventory::submit! {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "hertz-mindlin",
+        origin: talus_core::origin!(),
         summary: "Hertz 4/3 E* sqrt(R*) h^1.5 with damping 2 beta sqrt(m S_n) (beta from the \
                   restitution e), Mindlin tangential stiffness 8 G* sqrt(R* h) capped by mu fn; \
                   R*: a face is flat, a vertex or edge has the sweeping radius",

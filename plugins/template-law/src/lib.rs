@@ -122,6 +122,7 @@ talus_core::inventory::submit! {
 talus_core::inventory::submit! {
     ContactLawPlugin {
         name: "linear-hysteretic",
+        origin: talus_core::origin!(),
         summary: "TEMPLATE law: linear loading kn, unloading kn / e^2 (constant restitution e, \
                   Walton-Braun linear form); tangential spring kt = kt_over_kn kn capped by mu fn",
         normal: "linear-hysteretic",
