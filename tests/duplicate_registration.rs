@@ -1,6 +1,7 @@
 //! A copy of a plugin that keeps its name is refused, naming both crates: this test binary
 //! registers a second `linear-hysteretic` law (the template's name) and a second `energy`
-//! observer next to every built-in plugin, as a copied template crate would.
+//! observer next to every built-in plugin, as a copied template crate would, and a second
+//! `constant-torque` rolling part.
 
 use talus_core::law::{contact_laws, find_law, ContactLawPlugin};
 use talus_core::observer::{build_observer, observers, ObserverPlugin};
@@ -22,6 +23,19 @@ talus_core::inventory::submit! {
         origin: talus_core::origin!(),
         summary: "a copy of the energy observer that kept its name",
         params: &[],
+        build: |_| Err("never built: the registry refuses it first".into()),
+    }
+}
+
+talus_core::inventory::submit! {
+    talus_core::parts::RollingPartPlugin {
+        info: talus_core::parts::PartInfo {
+            name: "constant-torque",
+            origin: talus_core::origin!(),
+            summary: "a copy of the core's rolling part that kept its name",
+            params: &[],
+            example: &[],
+        },
         build: |_| Err("never built: the registry refuses it first".into()),
     }
 }
@@ -60,6 +74,13 @@ fn the_start_up_check_reports_both_registries() {
     let e = talus_core::check_registries().unwrap_err();
     assert!(
         e.contains("linear-hysteretic") && e.contains("observer `energy`"),
+        "{e}"
+    );
+    // The parts too: the core's `constant-torque` and this file's.
+    assert!(
+        e.contains("rolling part `constant-torque` is registered 2 times")
+            && e.contains("crate `talus-core`")
+            && e.contains("module `duplicate_registration`"),
         "{e}"
     );
 }

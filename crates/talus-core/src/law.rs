@@ -375,6 +375,7 @@ pub mod tangential {
         TangentialPartPlugin {
             info: PartInfo {
                 name: "coulomb-spring",
+                origin: crate::origin!(),
                 summary: "incremental tangential spring kt = kt_over_kn kn (kn the normal part's \
                           stiffness now), turned with the contact frame, capped by mu fn \
                           (Cundall and Strack 1979)",

@@ -45,14 +45,19 @@ pub use talus_geometry::{Real, Rotation, Vector};
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
 
-/// Reads every plugin registry (contact laws, observers) and refuses duplicate names: what the
+/// Reads every plugin registry (contact laws, observers, contact-model parts) and refuses
+/// duplicate names: what the
 /// command line calls at start-up, so that a clash stops every command, not only those that
 /// look the name up. The error names each clashing name with the crates that register it.
 pub fn check_registries() -> Result<(), String> {
-    let errors: Vec<String> = [law::contact_laws().err(), observer::observers().err()]
-        .into_iter()
-        .flatten()
-        .collect();
+    let errors: Vec<String> = [
+        law::contact_laws().err(),
+        observer::observers().err(),
+        parts::check_unique().err(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     if errors.is_empty() {
         Ok(())
     } else {

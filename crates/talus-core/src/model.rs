@@ -396,6 +396,7 @@ mod tests {
         NormalPartPlugin {
             info: PartInfo {
                 name: "test-spring",
+                origin: crate::origin!(),
                 summary: "linear spring (unit tests of the model)",
                 params: &[ParamSpec {
                     name: "kn",
@@ -414,6 +415,7 @@ mod tests {
         RollingPartPlugin {
             info: PartInfo {
                 name: "test-ambiguous",
+                origin: crate::origin!(),
                 summary: "declares `mu` as something else (unit tests of the model)",
                 params: &[ParamSpec {
                     name: "mu",
@@ -432,6 +434,7 @@ mod tests {
         RollingPartPlugin {
             info: PartInfo {
                 name: "test-shared",
+                origin: crate::origin!(),
                 summary: "declares the friction coefficient too (unit tests of the model)",
                 params: &[MU],
                 example: &[],

@@ -100,6 +100,8 @@ pub trait RollingPart: Send + Sync + std::fmt::Debug {
 pub struct PartInfo {
     /// Name used in scenarios (`normal: "bilinear"`).
     pub name: &'static str,
+    /// The crate that registers it: `origin: talus_core::origin!()`.
+    pub origin: crate::registry::Origin,
     /// One line on what the part is, with its reference.
     pub summary: &'static str,
     /// Its parameters, in SI units. A parameter of the same name, unit and meaning as one of
@@ -192,6 +194,43 @@ pub fn parts(slot: Slot) -> Vec<PartInfo> {
     };
     v.sort_by_key(|p| p.name);
     v
+}
+
+/// Refuses two parts of one name in one slot, naming both crates (run at start-up with the other
+/// registries, see [`crate::check_registries`]).
+pub fn check_unique() -> Result<(), String> {
+    use crate::registry::sorted_unique;
+    let errors: Vec<String> = [
+        sorted_unique(
+            "normal part",
+            inventory::iter::<NormalPartPlugin>,
+            |p| p.info.name,
+            |p| p.info.origin,
+        )
+        .err(),
+        sorted_unique(
+            "tangential part",
+            inventory::iter::<TangentialPartPlugin>,
+            |p| p.info.name,
+            |p| p.info.origin,
+        )
+        .err(),
+        sorted_unique(
+            "rolling part",
+            inventory::iter::<RollingPartPlugin>,
+            |p| p.info.name,
+            |p| p.info.origin,
+        )
+        .err(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("\n"))
+    }
 }
 
 /// The registered part `name` of `slot`, or an error that lists the known ones.

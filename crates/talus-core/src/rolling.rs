@@ -138,6 +138,7 @@ inventory::submit! {
     RollingPartPlugin {
         info: PartInfo {
             name: "constant-torque",
+            origin: crate::origin!(),
             summary: "constant rolling torque mu_r R* fn against the relative rolling (Ai et al. \
                       2011, model A), as a rigid-plastic element so that a body at rest stays",
             params: &[MU_R],
@@ -151,6 +152,7 @@ inventory::submit! {
     RollingPartPlugin {
         info: PartInfo {
             name: "elastic-plastic",
+            origin: crate::origin!(),
             summary: "rolling spring kr on the relative rolling rotation capped at mu_r R* fn \
                       (Iwashita and Oda 1998; Rockable)",
             params: &[

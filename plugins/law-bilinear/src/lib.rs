@@ -116,6 +116,7 @@ talus_core::inventory::submit! {
     NormalPartPlugin {
         info: PartInfo {
             name: "bilinear",
+            origin: talus_core::origin!(),
             summary: "Richefeu et al. (2012): incremental loading kn, unloading on the line en2 kn h",
             params: PARAMS,
             example: &[("kn", 1e5), ("en2", 0.53)],

@@ -328,6 +328,7 @@ talus_core::inventory::submit! {
     NormalPartPlugin {
         info: PartInfo {
             name: "hertz",
+            origin: talus_core::origin!(),
             summary: "Hertz 4/3 E* sqrt(R*) h^1.5 with damping 2 beta sqrt(m S_n) (beta from the \
                       restitution e); R* from the features (face: flat), capped at radius_max",
             params: PARAMS,
@@ -349,6 +350,7 @@ talus_core::inventory::submit! {
     TangentialPartPlugin {
         info: PartInfo {
             name: "mindlin",
+            origin: talus_core::origin!(),
             summary: "Mindlin's no-slip stiffness 8 G* sqrt(R* h), incremental, scaled down with \
                       it, capped by mu fn",
             params: MINDLIN_PARAMS,

@@ -148,6 +148,7 @@ talus_core::inventory::submit! {
     NormalPartPlugin {
         info: PartInfo {
             name: "spring-dashpot",
+            origin: talus_core::origin!(),
             summary: "linear spring kn and dashpot 2 zeta sqrt(m kn) (zeta from the restitution \
                       e), never attractive (Cundall and Strack 1979)",
             params: PARAMS,

@@ -120,6 +120,7 @@ talus_core::inventory::submit! {
     NormalPartPlugin {
         info: PartInfo {
             name: "walton-braun",
+            origin: talus_core::origin!(),
             summary: "Walton and Braun (1986): loading kn h, unloading on kn/en2 (h - h0) from \
                       the plastic overlap h0",
             params: PARAMS,

@@ -110,6 +110,7 @@ talus_core::inventory::submit! {
     NormalPartPlugin {
         info: PartInfo {
             name: "linear-hysteretic",
+            origin: talus_core::origin!(),
             summary: "TEMPLATE part: linear loading kn, unloading kn / e^2 (constant restitution \
                       e, Walton-Braun linear form)",
             params: PARAMS,
