@@ -96,6 +96,10 @@ enum Command {
         /// Level-2 Verlet margin (m).
         #[arg(long, default_value_t = 5e-4)]
         subcontact_margin: f64,
+        /// Add this rolling part to both laws for the timed steps (`constant-torque`,
+        /// `elastic-plastic`), to measure what rolling resistance costs.
+        #[arg(long)]
+        rolling: Option<String>,
     },
     /// Measure the fabric of a packing (orientations, coordination number, solid fraction
     /// profile); writes <packing>-fabric.json and -fabric.md beside it.
@@ -143,6 +147,7 @@ fn main() -> ExitCode {
             cache,
             pair_margin,
             subcontact_margin,
+            rolling,
         } => {
             let opts = talus::bench::BenchOptions {
                 bodies: bodies as usize,
@@ -151,6 +156,7 @@ fn main() -> ExitCode {
                 cache,
                 pair_margin,
                 subcontact_margin,
+                rolling,
             };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -251,17 +257,51 @@ fn check(path: &Path) -> ExitCode {
 /// The text of `talus plugins`.
 fn plugins_text() -> String {
     use talus_core::params::describe;
-    let mut s = String::from("Contact laws:\n");
+    use talus_core::parts::{parts, Slot};
+    let one_line = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut s = String::from("Contact laws (named compositions of parts; `law: \"name\"`):\n");
     // `main` checked the registries before any command ran.
     let laws = talus_core::law::contact_laws().unwrap_or_default();
     let observers = talus_core::observer::observers().unwrap_or_default();
     for p in laws {
+        let spec = p.spec();
+        let composed: Vec<String> = spec
+            .slots()
+            .iter()
+            .map(|(slot, name)| format!("{} `{name}`", slot.name()))
+            .collect();
         s += &format!(
-            "  {} - {}\n{}",
+            "  {} - {}\n    parts: {}\n{}",
             p.name,
-            p.summary.split_whitespace().collect::<Vec<_>>().join(" "),
-            describe(p.params)
+            one_line(p.summary),
+            composed.join(", "),
+            describe(
+                &p.params()
+                    .unwrap_or_else(|e| panic!("law `{}`: {e}", p.name))
+            )
         );
+    }
+    s += "Contact-model parts (`model: (normal: \"...\", tangential: \"...\", rolling: \"...\")`, \
+          one flat `params` map: a name declared by several parts with the same meaning feeds \
+          them all, an ambiguous one goes inside `slot: (...)`):\n";
+    s += "  R* (the reduced radius of curvature of hertz, mindlin and the rolling parts): a \
+          vertex or an edge has the shape's sweeping radius, a face none (flat); vertex-face \
+          R* = r, vertex-vertex, vertex-edge and edge-edge r_i r_j / (r_i + r_j)\n";
+    for slot in Slot::ALL {
+        let list = parts(slot);
+        s += &format!(
+            "  {} parts:{}\n",
+            slot.name(),
+            if list.is_empty() { " none yet" } else { "" }
+        );
+        for p in list {
+            s += &format!(
+                "    {} - {}\n{}",
+                p.name,
+                one_line(p.summary),
+                describe(p.params)
+            );
+        }
     }
     s += "Observers:\n";
     for p in observers {

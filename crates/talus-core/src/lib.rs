@@ -2,11 +2,13 @@
 //! step over sphero-polyhedra, contact laws and observers as plugins (inventory), and an energy
 //! ledger that closes the budget: potential + kinetic + stored elastic + dissipated = initial.
 //!
-//! The core knows no plugin and no command line. Plugins implement [`law::ContactLaw`] or
-//! [`observer::Observer`] and register a [`law::ContactLawPlugin`] or
-//! [`observer::ObserverPlugin`] with `inventory::submit!`, its `origin: talus_core::origin!()`
-//! naming the crate, so that two registrations of one name are refused (see [`registry`] and
-//! [`check_registries`]).
+//! The core knows no plugin and no command line. Plugins implement contact-model parts
+//! ([`parts`]) or [`observer::Observer`] and register them, and named compositions of parts
+//! ([`model::ContactLawPlugin`]), with `inventory::submit!`. The core registers the parts every
+//! law shares: the `coulomb-spring` tangential part ([`law::tangential`]) and the two rolling
+//! parts ([`rolling`]).
+//! Every registration carries its `origin: talus_core::origin!()` naming the crate, so that two
+//! registrations of one name are refused (see [`registry`] and [`check_registries`]).
 //!
 //! Files import only those before them: `params`, [`registry`], `energy`, `law`, `components`,
 //! `heap`, `output` -> `solver` (`store`, `bodies`, `broad`, `block`, `narrow`, `table`) ->
@@ -18,11 +20,14 @@ pub mod driver;
 pub mod energy;
 pub mod heap;
 pub mod law;
+pub mod model;
 pub mod observer;
 pub mod output;
 pub mod packing;
 pub mod params;
+pub mod parts;
 pub mod registry;
+pub mod rolling;
 pub mod simulation;
 pub mod snapcheck;
 pub mod snapshot;
@@ -42,14 +47,19 @@ pub use talus_geometry::{Real, Rotation, Vector};
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
 
-/// Reads every plugin registry (contact laws, observers) and refuses duplicate names: what the
+/// Reads every plugin registry (contact laws, observers, contact-model parts) and refuses
+/// duplicate names: what the
 /// command line calls at start-up, so that a clash stops every command, not only those that
 /// look the name up. The error names each clashing name with the crates that register it.
 pub fn check_registries() -> Result<(), String> {
-    let errors: Vec<String> = [law::contact_laws().err(), observer::observers().err()]
-        .into_iter()
-        .flatten()
-        .collect();
+    let errors: Vec<String> = [
+        law::contact_laws().err(),
+        observer::observers().err(),
+        parts::check_unique().err(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     if errors.is_empty() {
         Ok(())
     } else {

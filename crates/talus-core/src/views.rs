@@ -31,6 +31,8 @@ pub struct SubContactView {
     pub dissipated_normal: Real,
     /// Energy dissipated by friction during this step (J).
     pub dissipated_friction: Real,
+    /// Energy dissipated by rolling resistance during this step (J).
+    pub dissipated_rolling: Real,
     /// Whether the sub-contact ended during this step (its last force is zero), or was dropped
     /// with a removed body (its stored energy is then its dissipation: the ledger books it so).
     pub ended: bool,
@@ -76,6 +78,7 @@ impl Identities<'_> {
             normal_force: d.normal_force,
             dissipated_normal: d.stored[0],
             dissipated_friction: d.stored[1],
+            dissipated_rolling: d.stored[2],
             ended: true,
         }
     }
@@ -195,6 +198,7 @@ fn view_of(p: &Pair, s: &Slot, ids: &Identities<'_>) -> SubContactView {
         normal_force: s.state.normal_force,
         dissipated_normal: s.dissipated[0],
         dissipated_friction: s.dissipated[1],
+        dissipated_rolling: s.dissipated[2],
         ended: s.ended(),
     }
 }

@@ -168,6 +168,7 @@ impl Simulation {
     ) {
         let class = self.solver.ledger.class(a, b);
         self.solver.laws.push(LawEntry {
+            moment: law.has_moment(),
             law,
             name: name.to_string(),
             share_stiffness,

@@ -17,6 +17,8 @@ pub(crate) struct LawEntry {
     pub name: String,
     /// Share the stiffness among the active points of a body pair.
     pub share_stiffness: bool,
+    /// The law returns moments ([`ContactLaw::has_moment`]).
+    pub moment: bool,
 }
 /// Everything the contact evaluation reads.
 pub(crate) struct EvalContext<'a> {
@@ -80,7 +82,7 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
 pub(crate) fn evaluate_chunk(
     pairs: &mut [Pair],
     block: &mut Block,
-    energy: &mut [[Real; 2]],
+    energy: &mut [[Real; 3]],
     ctx: &EvalContext,
     scratch: &mut Scratch,
 ) -> u64 {
@@ -101,6 +103,7 @@ pub(crate) fn evaluate_chunk(
         let e = &mut energy[pair.class as usize];
         e[0] += d[0];
         e[1] += d[1];
+        e[2] += d[2];
     }
     if block.wants_compaction() {
         block.compact(pairs, &mut scratch.fresh);
@@ -140,16 +143,17 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
 #[inline]
 fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
     slot.set_flags(slot.active(), false);
-    slot.dissipated = [0.0; 2];
+    slot.dissipated = [0.0; 3];
     orphans.extend(slot.entity.take());
 }
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
-/// friction. A candidate whose gap at listing exceeds `moved` cannot touch and is not evaluated.
+/// friction, rolling. A candidate whose gap at listing exceeds `moved` cannot touch and is not
+/// evaluated.
 #[inline]
-fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 2] {
-    let mut dissipated = [0.0; 2];
+fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 3] {
+    let mut dissipated = [0.0; 3];
     if pair.is_far() {
         // No candidate, no history, no force: half the pairs of a dense packing.
         debug_assert!(pair.active == 0);
@@ -174,7 +178,17 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         (_, true) => ki.mass,
         _ => ki.mass * kj.mass / (ki.mass + kj.mass),
     };
-    let radii = [shi.radius(), shj.radius()];
+    // Curvature radii of the features: the sweeping radius for a vertex or an edge, none
+    // (infinite) for a face.
+    let swept = [shi.radius(), shj.radius()];
+    let rel_angvel = bi.angvel - bj.angvel;
+    // The pair's rotational inertia, for a law with moments only (smallest principal moments).
+    let rotational_inertia = if entry.moment {
+        let inv = |k: &BodyKind| k.inv_inertia.max();
+        1.0 / (inv(ki) + inv(kj))
+    } else {
+        0.0
+    };
     let rel_vel = |p: &Vector| {
         (bi.vel + bi.angvel.cross(&(p - bi.pos))) - (bj.vel + bj.angvel.cross(&(p - bj.pos)))
     };
@@ -237,24 +251,36 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 }
                 let slot = slots.at(k);
                 k += 1;
+                let curved = candidate_of(c).kind.curved();
                 let kin = ContactKinematics {
                     overlap: g.overlap,
                     normal: g.normal,
                     relative_velocity: rel_vel(&g.point),
                     dt: ctx.dt,
                     effective_mass,
-                    radii,
+                    radii: [0, 1].map(|s| if curved[s] { swept[s] } else { Real::INFINITY }),
                     stiffness_share: share,
+                    relative_angular_velocity: rel_angvel,
+                    branches: [g.point - bi.pos, g.point - bj.pos],
+                    rotational_inertia,
                 };
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.set_flags(true, false);
                 slot.point = g.point;
-                slot.dissipated = [r.dissipated_normal, r.dissipated_friction];
+                slot.dissipated = [
+                    r.dissipated_normal,
+                    r.dissipated_friction,
+                    r.dissipated_rolling,
+                ];
                 force += r.force;
                 moment += g.point.cross(&r.force);
+                if entry.moment {
+                    moment += r.moment; // a couple: the same about any point
+                }
                 active += 1;
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
+                dissipated[2] += slot.dissipated[2];
             }
             None if was_active => {
                 // The identity ended during this step. Its last force acted over the first half of
@@ -266,11 +292,17 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                 let v = rel_vel(&slot.point);
                 let wn = -0.5 * st.normal_force * st.normal.dot(&v) * ctx.dt;
                 let wt = -0.5 * st.tangential_force.dot(&v) * ctx.dt;
-                slot.dissipated = [wn + st.stored_normal, wt + st.stored_tangential];
+                let wr = -0.5 * st.rolling_moment.dot(&rel_angvel) * ctx.dt;
+                slot.dissipated = [
+                    wn + st.stored_normal,
+                    wt + st.stored_tangential,
+                    wr + st.stored_rolling,
+                ];
                 slot.state = ContactState::default();
                 slot.set_flags(false, true);
                 dissipated[0] += slot.dissipated[0];
                 dissipated[1] += slot.dissipated[1];
+                dissipated[2] += slot.dissipated[2];
             }
             None if has => {
                 quiet(slots.at(k), orphans);

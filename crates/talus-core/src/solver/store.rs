@@ -101,7 +101,7 @@ pub(crate) fn gap_step(margin: Real) -> Real {
     margin * (1.0 / GAP_STEPS as Real) // a product: it is taken for every pair at every step
 }
 
-/// One sub-contact with its history: active, or ended and still mirrored by an entity. 152
+/// One sub-contact with its history: active, or ended and still mirrored by an entity. 192
 /// bytes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Slot {
@@ -111,8 +111,8 @@ pub(crate) struct Slot {
     pub state: ContactState,
     /// Contact point (m) at the last evaluation.
     pub point: Vector,
-    /// Energy dissipated in the last step (J): normal, friction.
-    pub dissipated: [Real; 2],
+    /// Energy dissipated in the last step (J): normal, friction, rolling.
+    pub dissipated: [Real; 3],
     /// The ECS entity mirroring this sub-contact, from the first synchronisation while active
     /// until the first one after it ended, or until the history goes (the entity then waits in
     /// its block's orphans) or its pair leaves the list (straight to the despawn list).
@@ -121,7 +121,7 @@ pub(crate) struct Slot {
 
 const ACTIVE: u64 = 1;
 const ENDED: u64 = 2;
-const _: () = assert!(std::mem::size_of::<Slot>() == 152);
+const _: () = assert!(std::mem::size_of::<Slot>() == 192);
 
 impl Slot {
     pub(crate) fn new(cand: Candidate) -> Self {
@@ -129,7 +129,7 @@ impl Slot {
             tag: key_of(cand) << GAP_BITS,
             state: ContactState::default(),
             point: Vector::zeros(),
-            dissipated: [0.0; 2],
+            dissipated: [0.0; 3],
             entity: None,
         }
     }

@@ -39,7 +39,7 @@ pub(crate) struct ContactTable {
     pub j_start: Vec<u32>,
     pub j_pairs: Vec<u32>,
     /// Per-chunk, per-class dissipation of the last step: `chunks x classes` entries.
-    pub chunk_energy: Vec<[Real; 2]>,
+    pub chunk_energy: Vec<[Real; 3]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
     /// Sub-contacts dropped with their pair (a body removed, or the pair left the list) since
@@ -59,8 +59,8 @@ pub(crate) struct Dropped {
     pub point: Vector,
     /// Last normal force (N).
     pub normal_force: Real,
-    /// Elastic energy it held, normal and tangential (J): booked as dissipated.
-    pub stored: [Real; 2],
+    /// Elastic energy it held, normal, tangential and rolling (J): booked as dissipated.
+    pub stored: [Real; 3],
 }
 
 /// The blocks taken off the pair list while it is reordered: a pair's `near` is then a global
@@ -95,7 +95,7 @@ impl ContactTable {
         let n_chunks = self.pairs.len().div_ceil(PAIR_CHUNK);
         assert_eq!(self.blocks.len(), n_chunks, "one block per chunk of pairs");
         self.chunk_energy.clear();
-        self.chunk_energy.resize(n_chunks * classes, [0.0; 2]);
+        self.chunk_energy.resize(n_chunks * classes, [0.0; 3]);
         let refreshes: u64 = self
             .pairs
             .par_chunks_mut(PAIR_CHUNK)
@@ -178,7 +178,10 @@ impl ContactTable {
             .map(|(ps, b)| {
                 ps.iter()
                     .flat_map(|p| b.slots(p))
-                    .map(|s| s.state.stored_normal + s.state.stored_tangential)
+                    .map(|s| {
+                        let st = &s.state;
+                        st.stored_normal + st.stored_tangential + st.stored_rolling
+                    })
                     .sum::<Real>()
             })
             .collect::<Vec<_>>()
@@ -525,8 +528,9 @@ fn drop_pair(
     dropped: &mut Vec<Dropped>,
 ) {
     for s in slots {
-        let stored = [s.state.stored_normal, s.state.stored_tangential];
-        if s.active() || stored != [0.0; 2] {
+        let st = &s.state;
+        let stored = [st.stored_normal, st.stored_tangential, st.stored_rolling];
+        if s.active() || stored != [0.0; 3] {
             dropped.push(Dropped {
                 i: p.i,
                 j: p.j,
@@ -545,6 +549,11 @@ fn drop_pair(
             p.class as usize,
             crate::energy::Mechanism::Friction,
             s.state.stored_tangential,
+        );
+        ledger.add(
+            p.class as usize,
+            crate::energy::Mechanism::Rolling,
+            s.state.stored_rolling,
         );
         despawn.extend(s.entity);
     }
