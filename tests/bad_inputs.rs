@@ -4,18 +4,8 @@
 
 mod common;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn talus(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("talus runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::talus;
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("talus-bad-{}", std::process::id()));

@@ -25,16 +25,7 @@ fn scenario() -> PathBuf {
     path
 }
 
-fn talus(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("talus runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::talus;
 
 fn run(scenario: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
     let mut args = vec![

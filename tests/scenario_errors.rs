@@ -2,18 +2,8 @@
 //! and exit code 2; impossible values are refused with the reason. No panic.
 
 mod common;
-use std::process::Command;
 
-fn talus(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("talus runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::talus;
 
 /// Writes an edited copy of `scenarios/<name>` into a temporary file.
 fn broken(name: &str, from: &str, to: &str, tag: &str) -> std::path::PathBuf {

@@ -47,3 +47,15 @@ pub fn touching(sim: &Simulation) -> bool {
 pub fn speed_along(sim: &Simulation, dir: &Vector) -> f64 {
     only_body(sim).1.linear.dot(dir)
 }
+
+/// Runs the `talus` command with `args`: its exit code and what it wrote on stderr.
+pub fn talus(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("talus runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

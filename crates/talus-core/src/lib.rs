@@ -52,17 +52,9 @@ pub use inventory;
 /// command line calls at start-up, so that a clash stops every command, not only those that
 /// look the name up. The error names each clashing name with the crates that register it.
 pub fn check_registries() -> Result<(), String> {
-    let errors: Vec<String> = [
+    registry::all_checked([
         law::contact_laws().err(),
         observer::observers().err(),
         parts::check_unique().err(),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors.join("\n"))
-    }
+    ])
 }

@@ -199,8 +199,8 @@ pub fn parts(slot: Slot) -> Vec<PartInfo> {
 /// Refuses two parts of one name in one slot, naming both crates (run at start-up with the other
 /// registries, see [`crate::check_registries`]).
 pub fn check_unique() -> Result<(), String> {
-    use crate::registry::sorted_unique;
-    let errors: Vec<String> = [
+    use crate::registry::{all_checked, sorted_unique};
+    all_checked([
         sorted_unique(
             "normal part",
             inventory::iter::<NormalPartPlugin>,
@@ -222,15 +222,7 @@ pub fn check_unique() -> Result<(), String> {
             |p| p.info.origin,
         )
         .err(),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors.join("\n"))
-    }
+    ])
 }
 
 /// The registered part `name` of `slot`, or an error that lists the known ones.

@@ -69,6 +69,17 @@ pub fn sorted_unique<T>(
     }
 }
 
+/// The errors of several registries' checks joined into one, line by line; `Ok` when none
+/// failed.
+pub fn all_checked(errors: impl IntoIterator<Item = Option<String>>) -> Result<(), String> {
+    let errors: Vec<String> = errors.into_iter().flatten().collect();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors.join("\n"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

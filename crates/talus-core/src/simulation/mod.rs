@@ -28,6 +28,15 @@ mod queries;
 mod setup;
 mod stepping;
 
+/// The earliest removal time (s) of the world's supports, if any has one.
+fn earliest_removal(world: &hecs::World) -> Option<Real> {
+    world
+        .query::<&Support>()
+        .iter()
+        .filter_map(|sp| sp.removed_at)
+        .reduce(Real::min)
+}
+
 /// Settings of the solver (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverSettings {

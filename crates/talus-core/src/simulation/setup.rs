@@ -198,12 +198,7 @@ impl Simulation {
             }
         }
         let s = &mut self.solver;
-        s.next_removal = self
-            .world
-            .query::<&Support>()
-            .iter()
-            .filter_map(|sp| sp.removed_at)
-            .reduce(Real::min);
+        s.next_removal = earliest_removal(&self.world);
         !found.is_empty()
     }
 

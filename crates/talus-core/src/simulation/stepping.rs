@@ -160,12 +160,7 @@ impl Simulation {
             s.table.anchors = s.bodies.iter().map(|b| b.pos).collect();
             s.structure_dirty = false;
             s.list_valid = false;
-            s.next_removal = self
-                .world
-                .query::<&Support>()
-                .iter()
-                .filter_map(|sp| sp.removed_at)
-                .reduce(Real::min);
+            s.next_removal = earliest_removal(&self.world);
         } else {
             for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
                 let (fresh, _) = body_state(&self.world, e);
