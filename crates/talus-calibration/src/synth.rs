@@ -141,8 +141,8 @@ pub fn synthesise(
             format!("duration must be > 0 s, got {}", def.duration),
         ));
     }
-    let params =
-        numeric_map(&def.params).map_err(|m| CalibrationError::at(spec, line(&["params"]), m))?;
+    let params = talus_scenario::numeric_map(&def.params)
+        .map_err(|m| CalibrationError::at(spec, line(&["params"]), m))?;
     let law = LawChoice {
         name: def.law.clone(),
         params,
@@ -257,24 +257,6 @@ pub fn param_text(p: &BTreeMap<String, Real>) -> String {
         .map(|(k, v)| format!("{k} {v}"))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// A `(name: number, ...)` RON value as a map of numbers.
-pub fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
-    let ron::Value::Map(m) = v else {
-        return Err("parameters must be written `(name: value, ...)`".into());
-    };
-    let mut out = BTreeMap::new();
-    for (k, v) in m.iter() {
-        let ron::Value::String(name) = k else {
-            return Err("parameter names must be identifiers".into());
-        };
-        let ron::Value::Number(n) = v else {
-            return Err(format!("parameter `{name}` must be a number"));
-        };
-        out.insert(name.clone(), n.into_f64());
-    }
-    Ok(out)
 }
 
 /// RON text of a number that reads back as the same `f64`.

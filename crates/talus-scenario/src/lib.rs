@@ -853,8 +853,9 @@ pub fn make_shape_in(def: &ShapeDef, dir: &Path) -> Result<SpheroPolyhedron, Str
     Ok(shape)
 }
 
-/// A `(name: number, ...)` or `{"name": number}` value as a map of numbers.
-fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
+/// A `(name: number, ...)` or `{"name": number}` value as a map of numbers (parameters in SI
+/// units), or what is wrong with it.
+pub fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
     let ron::Value::Map(m) = v else {
         return Err("parameters must be written `(name: value, ...)`".into());
     };
