@@ -29,6 +29,7 @@ use std::path::{Path, PathBuf};
 use talus_core::{Inertia, Pose, Real, Rotation, Vector};
 use talus_geometry::{MassProperties, SpheroPolyhedron};
 pub use talus_scenario::make_shape;
+use talus_scenario::make_shape_in;
 use talus_scenario::schema::{Orientation, ShapeDef};
 
 /// A triple of numbers as written in RON, `(x, y, z)`.
@@ -302,7 +303,10 @@ pub fn setup_from_def(def: &ImpactDef, file: &Path, text: &str) -> Result<Setup,
             format!("points[{k}]: the offset must be three finite lengths (m)"),
         ));
     }
-    let shape = make_shape(&def.shape).map_err(|m| err(&["shape"], format!("shape: {m}")))?;
+    // Mesh files are found beside the impact file, as a scenario's beside the scenario.
+    let dir = file.parent().unwrap_or(Path::new(""));
+    let shape =
+        make_shape_in(&def.shape, dir).map_err(|m| err(&["shape"], format!("shape: {m}")))?;
     if !shape.is_solid() {
         return Err(err(
             &["shape"],
@@ -380,7 +384,9 @@ pub fn setup_from_def(def: &ImpactDef, file: &Path, text: &str) -> Result<Setup,
             orientation,
         } => {
             let s = match s {
-                Some(d) => make_shape(d).map_err(|m| err(&["support"], format!("support: {m}")))?,
+                Some(d) => {
+                    make_shape_in(d, dir).map_err(|m| err(&["support"], format!("support: {m}")))?
+                }
                 None => shape.clone(),
             };
             let r = talus_scenario::rotation(orientation)

@@ -91,8 +91,10 @@ pub fn check_snapshot(snap: &Snapshot) -> Result<(), String> {
                 s.normal_force,
                 s.stored_normal,
                 s.stored_tangential,
+                s.stored_rolling,
             ]
             .iter()
+            .chain(s.rolling_moment.iter())
             .chain(s.extra.iter())
             .chain(s.normal.iter())
             .chain(s.tangential_force.iter())

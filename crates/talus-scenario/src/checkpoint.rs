@@ -57,7 +57,9 @@ pub fn write(path: &Path, snap: &Snapshot) -> Result<(), String> {
 }
 
 /// The checksum a file states and the CRC-32 of what it covers; `None` without a checksum.
-fn checksums(path: &Path) -> std::io::Result<Option<(u32, u32)>> {
+/// The checksum a checkpoint states (`None` if its member is not 8 hexadecimal digits) and the
+/// one of its content; `None` for a checkpoint without one.
+fn checksums(path: &Path) -> std::io::Result<Option<(Option<u32>, u32)>> {
     let mut f = std::fs::File::open(path)?;
     let len = f.metadata()?.len();
     // `,"checksum":"xxxxxxxx"}` and maybe a newline or two.
@@ -70,9 +72,7 @@ fn checksums(path: &Path) -> std::io::Result<Option<(u32, u32)>> {
     };
     let rest = &tail[at + MEMBER.len()..];
     let hex = std::str::from_utf8(rest.get(..8).unwrap_or_default()).unwrap_or_default();
-    let Ok(stated) = u32::from_str_radix(hex, 16) else {
-        return Ok(Some((0, 1))); // a damaged checksum: never equal
-    };
+    let stated = u32::from_str_radix(hex, 16).ok();
     let covered = len - tail_len + at as u64;
     f.seek(SeekFrom::Start(0))?;
     let mut crc = crc32fast::Hasher::new();
@@ -94,6 +94,12 @@ fn checksums(path: &Path) -> std::io::Result<Option<(u32, u32)>> {
 pub fn read(path: &Path) -> Result<Snapshot, String> {
     let cannot = |e: std::io::Error| format!("{}: cannot read: {e}", path.display());
     if let Some((stated, found)) = checksums(path).map_err(cannot)? {
+        let Some(stated) = stated else {
+            return Err(format!(
+                "{}: damaged checkpoint: its `checksum` member is not 8 hexadecimal digits",
+                path.display()
+            ));
+        };
         if stated != found {
             return Err(format!(
                 "{}: damaged checkpoint: its checksum does not match its content (stated \

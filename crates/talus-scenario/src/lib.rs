@@ -853,49 +853,52 @@ pub fn make_shape_in(def: &ShapeDef, dir: &Path) -> Result<SpheroPolyhedron, Str
     Ok(shape)
 }
 
-/// A `(name: number, ...)` or `{"name": number}` value as a map of numbers (parameters in SI
-/// units), or what is wrong with it.
-pub fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
+/// The `(name: value, ...)` entries of a parameter value, or what is wrong with it.
+fn entries(v: &ron::Value) -> Result<Vec<(&str, &ron::Value)>, String> {
     let ron::Value::Map(m) = v else {
         return Err("parameters must be written `(name: value, ...)`".into());
     };
-    let mut out = BTreeMap::new();
-    for (k, v) in m.iter() {
-        let ron::Value::String(name) = k else {
-            return Err("parameter names must be identifiers".into());
-        };
-        let x = match v {
-            ron::Value::Number(n) => n.into_f64(),
-            _ => return Err(format!("parameter `{name}` must be a number")),
-        };
-        out.insert(name.clone(), x);
+    m.iter()
+        .map(|(k, v)| match k {
+            ron::Value::String(name) => Ok((name.as_str(), v)),
+            _ => Err("parameter names must be identifiers".to_string()),
+        })
+        .collect()
+}
+
+/// The number of parameter `name`, or what is wrong with it.
+fn number(name: &str, v: &ron::Value) -> Result<Real, String> {
+    match v {
+        ron::Value::Number(n) => Ok(n.into_f64()),
+        _ => Err(format!("parameter `{name}` must be a number")),
     }
-    Ok(out)
+}
+
+/// A `(name: number, ...)` or `{"name": number}` value as a map of numbers (parameters in SI
+/// units), or what is wrong with it.
+pub fn numeric_map(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
+    entries(v)?
+        .into_iter()
+        .map(|(name, x)| Ok((name.to_string(), number(name, x)?)))
+        .collect()
 }
 
 /// The parameters of a contact, flattened: `(name: value, ...)` with, for a name its parts
 /// declare with different meanings, `slot: (name: value, ...)` read as `slot.name`.
 pub fn law_params(v: &ron::Value) -> Result<BTreeMap<String, Real>, String> {
-    let ron::Value::Map(m) = v else {
-        return Err("parameters must be written `(name: value, ...)`".into());
-    };
     let mut out = BTreeMap::new();
-    for (k, v) in m.iter() {
-        let ron::Value::String(name) = k else {
-            return Err("parameter names must be identifiers".into());
-        };
+    for (name, x) in entries(v)? {
         let is_slot = talus_core::parts::Slot::ALL
             .iter()
             .any(|s| s.name() == name);
-        match v {
+        match x {
             ron::Value::Map(_) if is_slot => {
-                for (inner, x) in numeric_map(v)? {
-                    out.insert(format!("{name}.{inner}"), x);
+                for (inner, y) in numeric_map(x)? {
+                    out.insert(format!("{name}.{inner}"), y);
                 }
             }
             _ => {
-                let one = ron::Value::Map([(k.clone(), v.clone())].into_iter().collect());
-                out.extend(numeric_map(&one)?);
+                out.insert(name.to_string(), number(name, x)?);
             }
         }
     }

@@ -234,6 +234,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
             }
             _ => break, // neither a candidate nor a history left
         };
+        let cand = candidate_of(c);
         let (has, was_active) = match slots.get(k) {
             Some(h) if h.key() == c => (true, h.active()),
             _ => (false, false),
@@ -242,16 +243,16 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
         let touching = if far && !was_active {
             None
         } else {
-            evaluate(&si, &sj, candidate_of(c))
+            evaluate(&si, &sj, cand)
         };
         match touching {
             Some(g) => {
                 if !has {
-                    slots.insert(k, Slot::new(candidate_of(c)));
+                    slots.insert(k, Slot::new(cand));
                 }
                 let slot = slots.at(k);
                 k += 1;
-                let curved = candidate_of(c).kind.curved();
+                let curved = cand.kind.curved();
                 let kin = ContactKinematics {
                     overlap: g.overlap,
                     normal: g.normal,
