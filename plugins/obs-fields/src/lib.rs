@@ -13,18 +13,19 @@
 //!   body's half of the branch counts, since a support has no meaningful centre. Its trace needs
 //!   only `f_k . (x_k - x_c)`, which the observer sums; a sign flip makes compression positive.
 //!
-//! Files, in `fields/` of the run folder: `fields-NNNN.vtk` (legacy VTK `STRUCTURED_POINTS`,
-//! ASCII: point data `speed`, `angular_speed`, `mean_stress`, `mass` at the cell centres, zero
-//! where a cell holds no body or no contact; `mass` (kg) tells the empty cells), `fields.pvd`
+//! Files, in `fields/` of the run folder: `fields-NNNN.vti` (VTK XML image data, binary arrays
+//! compressed by zlib, through [`talus_vtk`]; legacy ASCII `STRUCTURED_POINTS` in
+//! `fields-NNNN.vtk` with `legacy_ascii: 1`): point data `speed`, `angular_speed`,
+//! `mean_stress`, `mass` at the cell centres, zero where a cell holds no body or no contact;
+//! `mass` (kg) tells the empty cells, `fields.pvd`
 //! (the series with its times, for ParaView), and three PNG maps per time, `speed-NNNN.png`,
 //! `angular_speed-NNNN.png`, `mean_stress-NNNN.png` (empty cells grey, stress on a log scale).
 
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
-use talus_core::output::write_atomic;
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::{Inertia, Pose, Real, Simulation, SubContact, Vector, Velocity};
+use talus_vtk::{Format, PointGrid, Series};
 
 /// Parameter declarations of the `fields` observer.
 pub const PARAMS: &[ParamSpec] = &[
@@ -97,6 +98,7 @@ pub const PARAMS: &[ParamSpec] = &[
         domain: Domain::POSITIVE,
         default: Some(0.05),
     },
+    talus_vtk::FORMAT_PARAM,
 ];
 
 /// The grid of the maps: `nx x ny` square cells of side `cell` (m) from `(x0, y0)` (m), in a slab
@@ -253,23 +255,13 @@ pub fn measure(sim: &Simulation, grid: &Grid, out: &mut Fields) {
     }
 }
 
-/// The legacy VTK `STRUCTURED_POINTS` text (ASCII) of `fields` on `grid`, point data at the
-/// cell centres.
-pub fn vtk_text(grid: &Grid, fields: &Fields, time: Real) -> String {
-    let n = grid.nx * grid.ny;
-    let mut s = String::with_capacity(64 * n);
-    let _ = write!(
-        s,
-        "# vtk DataFile Version 3.0\ntalus fields on |Z| < {} m at t = {time} s\nASCII\n\
-         DATASET STRUCTURED_POINTS\nDIMENSIONS {} {} 1\nORIGIN {:.9e} {:.9e} 0\n\
-         SPACING {:.9e} {:.9e} 1\nPOINT_DATA {n}\n",
-        grid.half_width,
-        grid.nx,
-        grid.ny,
-        grid.x0 + 0.5 * grid.cell,
-        grid.y0 + 0.5 * grid.cell,
-        grid.cell,
-        grid.cell,
+/// The fields of `fields` on `grid` as a VTK grid of points at the cell centres (point data
+/// `speed`, `angular_speed`, `mean_stress`, `mass`), ready to be written.
+pub fn vtk_grid(grid: &Grid, fields: &Fields) -> PointGrid {
+    let mut g = PointGrid::new(
+        [grid.nx as u32, grid.ny as u32, 1],
+        [grid.x0 + 0.5 * grid.cell, grid.y0 + 0.5 * grid.cell, 0.0],
+        [grid.cell, grid.cell, 1.0],
     );
     for (name, values) in [
         ("speed", &fields.speed),
@@ -277,12 +269,9 @@ pub fn vtk_text(grid: &Grid, fields: &Fields, time: Real) -> String {
         ("mean_stress", &fields.mean_stress),
         ("mass", &fields.mass),
     ] {
-        let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
-        for v in values.iter() {
-            let _ = writeln!(s, "{v:.6e}");
-        }
+        g.set_point_scalar(name, values.clone());
     }
-    s
+    g
 }
 
 /// Writes field maps at a fixed interval of simulated time.
@@ -293,19 +282,21 @@ pub struct FieldsObserver {
     next: Real,
     dir: PathBuf,
     fields: Fields,
-    series: Vec<(Real, String)>,
+    format: Format,
+    series: Series,
 }
 
 impl FieldsObserver {
-    /// An observer on `grid` writing every `interval` (s).
-    pub fn new(grid: Grid, interval: Real) -> Self {
+    /// An observer on `grid` writing every `interval` (s), VTK files in `format`.
+    pub fn new(grid: Grid, interval: Real, format: Format) -> Self {
         FieldsObserver {
             grid,
             interval,
             next: Real::NEG_INFINITY,
             dir: PathBuf::new(),
             fields: Fields::default(),
-            series: Vec::new(),
+            format,
+            series: Series::default(),
         }
     }
 
@@ -334,21 +325,19 @@ impl FieldsObserver {
     fn write(&mut self, sim: &Simulation) -> std::io::Result<()> {
         let time = sim.time();
         measure(sim, &self.grid, &mut self.fields);
-        let k = self.series.len();
-        let name = format!("fields-{k:04}.vtk");
-        write_atomic(
-            &self.dir.join(&name),
-            vtk_text(&self.grid, &self.fields, time).as_bytes(),
-        )?;
-        self.series.push((time, name));
-        let mut pvd = String::from(
-            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
+        let k = self.series.entries().len();
+        let title = format!(
+            "talus fields on |Z| < {} m at t = {time} s",
+            self.grid.half_width
         );
-        for (t, f) in &self.series {
-            let _ = writeln!(pvd, "<DataSet timestep=\"{t}\" file=\"{f}\"/>");
-        }
-        pvd.push_str("</Collection>\n</VTKFile>\n");
-        write_atomic(&self.dir.join("fields.pvd"), pvd.as_bytes())?;
+        let path = vtk_grid(&self.grid, &self.fields).write(
+            &self.dir.join(format!("fields-{k:04}")),
+            &title,
+            self.format,
+        )?;
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        self.series.push(time, name.into_owned());
+        self.series.write(&self.dir.join("fields.pvd"))?;
 
         let (xs, ys) = (self.grid.xs(), self.grid.ys());
         let f = &self.fields;
@@ -424,9 +413,13 @@ talus_core::inventory::submit! {
         origin: talus_core::origin!(),
         summary: "coarse-grained fields on the symmetry plane (slab |Z| < half_width): mass-weighted \
                   speed and angular speed, Love-Weber mean stress, on an X-Y grid every interval \
-                  -> fields/fields-NNNN.vtk, fields.pvd, speed/angular_speed/mean_stress-NNNN.png",
+                  -> fields/fields-NNNN.vti (compressed VTK XML; .vtk legacy ASCII with legacy_ascii: 1), fields.pvd, speed/angular_speed/mean_stress-NNNN.png",
         params: PARAMS,
-        build: |p| Ok(Box::new(FieldsObserver::new(Grid::from_params(p)?, p.get("interval")))),
+        build: |p| Ok(Box::new(FieldsObserver::new(
+            Grid::from_params(p)?,
+            p.get("interval"),
+            Format::from_flag(p.get("legacy_ascii"))?,
+        ))),
     }
 }
 
@@ -474,21 +467,60 @@ mod tests {
         assert!(Grid::from_params(&Params::check(PARAMS, &given).unwrap()).is_err());
     }
 
+    /// Both formats read back by vtkio's readers give the grid and the values written: exactly,
+    /// since binary arrays hold the binary64 values and vtkio prints ASCII values in their
+    /// shortest round-trip form.
     #[test]
-    fn vtk_header_matches_the_grid() {
+    fn vtk_files_read_back_as_the_grid() {
+        use talus_vtk::vtkio::model::{Attribute, DataSet, Extent, Piece};
         let g = grid();
         let n = g.nx * g.ny;
         let f = Fields {
-            mass: vec![0.0; n],
-            speed: vec![1.0; n],
+            mass: (0..n).map(|k| 0.1 * k as Real).collect(),
+            speed: (0..n).map(|k| (k as Real).sqrt()).collect(),
             angular_speed: vec![0.0; n],
-            mean_stress: vec![2.0; n],
+            mean_stress: vec![2.0e3; n],
             contacts: vec![0; n],
         };
-        let t = vtk_text(&g, &f, 0.5);
-        assert!(t.contains("DIMENSIONS 10 5 1"));
-        assert!(t.contains("POINT_DATA 50"));
-        assert_eq!(t.matches("LOOKUP_TABLE default").count(), 4);
-        assert_eq!(t.lines().count(), 8 + 4 * (2 + n));
+        let dir = std::env::temp_dir().join(format!("talus-fields-vtk-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for format in [Format::Xml, Format::LegacyAscii] {
+            let path = vtk_grid(&g, &f)
+                .write(&dir.join("grid"), "test grid", format)
+                .unwrap();
+            let vtk = talus_vtk::vtkio::Vtk::import(&path).unwrap();
+            let DataSet::ImageData {
+                extent,
+                origin,
+                spacing,
+                pieces,
+                ..
+            } = vtk.data
+            else {
+                panic!("{path:?} is not image data")
+            };
+            let dims = match extent {
+                Extent::Dims(d) => d,
+                Extent::Ranges(r) => r.map(|r| (r.end() - r.start() + 1) as u32),
+            };
+            assert_eq!(dims, [10, 5, 1], "{path:?}");
+            // Origin and spacing are single precision in VTK image data.
+            assert!((origin[0] as Real - 0.05).abs() < 1e-7, "{origin:?}");
+            assert!((spacing[1] as Real - 0.1).abs() < 1e-7, "{spacing:?}");
+            let Piece::Inline(piece) = &pieces[0] else {
+                panic!("inline piece")
+            };
+            let speed = piece
+                .data
+                .point
+                .iter()
+                .find_map(|a| match a {
+                    Attribute::DataArray(d) if d.name == "speed" => d.data.cast_into::<f64>(),
+                    _ => None,
+                })
+                .expect("a `speed` array");
+            assert_eq!(speed, f.speed, "{path:?}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

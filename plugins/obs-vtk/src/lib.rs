@@ -1,16 +1,29 @@
-//! VTK output for ParaView. Every `interval` of simulated time, `vtk/bodies-<step>.vtk` (legacy
-//! ASCII polydata) holds every free body's core polyhedron in world coordinates (faces as
-//! polygons; a sphere as a vertex) with cell data `id` (the body's [`talus_core::BodyId`]),
-//! `speed` (m/s) and `radius` (m, the sweeping radius the core is rounded by), bodies in id
-//! order; `vtk/supports.vtk` holds the supports once; and
-//! `bodies.pvd` lists the files with their times, so ParaView opens the whole series at once.
+//! VTK output for ParaView. Every `interval` of simulated time, `vtk/bodies-<step>.vtu` holds
+//! every free body's core polyhedron in world coordinates (an unstructured grid: one polygon
+//! cell per face; a sphere as one vertex cell) with cell data `id` (the body's
+//! [`talus_core::BodyId`]), `speed` (m/s) and `radius` (m, the sweeping radius the core is
+//! rounded by), bodies in id order; `vtk/supports.vtu` holds the supports once; and `bodies.pvd`
+//! lists the files with their times, so ParaView opens the whole series at once. The files are
+//! VTK XML with zlib-compressed binary arrays (through [`talus_vtk`]); with `legacy_ascii: 1`
+//! they are legacy ASCII `.vtk` files instead, several times larger.
 
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
-use talus_core::output::write_atomic;
 use talus_core::params::{Domain, ParamSpec};
 use talus_core::{BodyId, Inertia, Pose, Real, ShapeRef, Simulation, Support, Velocity};
+use talus_vtk::{CellMesh, Format, Series};
+
+/// Parameter declarations of the `vtk` observer.
+pub const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        name: "interval",
+        unit: "s",
+        meaning: "simulated time between two files",
+        domain: Domain::POSITIVE,
+        default: Some(0.1),
+    },
+    talus_vtk::FORMAT_PARAM,
+];
 
 /// Writes VTK files at a fixed interval of simulated time.
 #[derive(Debug)]
@@ -18,108 +31,74 @@ pub struct VtkObserver {
     interval: Real,
     next: Real,
     dir: PathBuf,
-    series: Vec<(Real, String)>,
+    format: Format,
+    series: Series,
 }
 
-/// One VTK polydata: points, polygons, and per-polygon scalars.
-#[derive(Default)]
-struct Poly {
-    points: Vec<[Real; 3]>,
-    cells: Vec<Vec<usize>>,
-    scalars: Vec<(&'static str, Vec<Real>)>,
+impl VtkObserver {
+    /// An observer writing every `interval` (s) in `format`.
+    pub fn new(interval: Real, format: Format) -> Self {
+        VtkObserver {
+            interval,
+            next: 0.0,
+            dir: PathBuf::new(),
+            format,
+            series: Series::default(),
+        }
+    }
 }
 
-impl Poly {
-    fn text(&self, title: &str) -> String {
-        let mut s = format!(
-            "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {} double\n",
-            self.points.len()
-        );
-        for p in &self.points {
-            let _ = writeln!(s, "{:.9e} {:.9e} {:.9e}", p[0], p[1], p[2]);
-        }
-        let (verts, polys): (Vec<&Vec<usize>>, Vec<&Vec<usize>>) =
-            self.cells.iter().partition(|c| c.len() == 1);
-        // VTK orders cell data as VERTICES then POLYGONS: keep the scalars in that order.
-        let order: Vec<usize> = (0..self.cells.len())
-            .filter(|&k| self.cells[k].len() == 1)
-            .chain((0..self.cells.len()).filter(|&k| self.cells[k].len() != 1))
-            .collect();
-        for (name, cells) in [("VERTICES", &verts), ("POLYGONS", &polys)] {
-            if !cells.is_empty() {
-                let size: usize = cells.iter().map(|c| c.len() + 1).sum();
-                let _ = writeln!(s, "{name} {} {size}", cells.len());
-                for c in cells.iter() {
-                    let ids: Vec<String> = c.iter().map(|i| i.to_string()).collect();
-                    let _ = writeln!(s, "{} {}", c.len(), ids.join(" "));
-                }
-            }
-        }
-        if !self.scalars.is_empty() {
-            let _ = writeln!(s, "CELL_DATA {}", self.cells.len());
-            for (name, values) in &self.scalars {
-                let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
-                for &k in &order {
-                    let _ = writeln!(s, "{:.6e}", values[k]);
-                }
-            }
-        }
-        s
+/// Adds the core of `shape` placed at `pose` to `mesh`: its faces, or its vertices if it has
+/// none; returns the number of cells added.
+fn add_shape(
+    mesh: &mut CellMesh,
+    shape: &talus_core::geometry::SpheroPolyhedron,
+    pose: &Pose,
+) -> usize {
+    let base = mesh.point_count();
+    for v in shape.vertices() {
+        let w = pose.position + pose.orientation * v;
+        mesh.add_point([w.x, w.y, w.z]);
     }
-
-    /// Adds the core of `shape` placed at `pose`: its faces, or its vertices if it has none.
-    fn add_shape(&mut self, shape: &talus_core::geometry::SpheroPolyhedron, pose: &Pose) -> usize {
-        let base = self.points.len();
-        for v in shape.vertices() {
-            let w = pose.position + pose.orientation * v;
-            self.points.push([w.x, w.y, w.z]);
+    if shape.face_count() == 0 {
+        for k in 0..shape.vertices().len() {
+            mesh.add_cell([base + k]);
         }
-        let before = self.cells.len();
-        if shape.face_count() == 0 {
-            for k in 0..shape.vertices().len() {
-                self.cells.push(vec![base + k]);
-            }
-        }
-        for f in 0..shape.face_count() {
-            self.cells
-                .push(shape.face(f).iter().map(|&i| base + i as usize).collect());
-        }
-        self.cells.len() - before
+        return shape.vertices().len();
     }
+    for f in 0..shape.face_count() {
+        mesh.add_cell(shape.face(f).iter().map(|&i| base + i as usize));
+    }
+    shape.face_count()
 }
 
 impl VtkObserver {
     fn write_bodies(&mut self, sim: &Simulation) -> std::io::Result<()> {
-        let mut poly = Poly::default();
+        let mut mesh = CellMesh::default();
         let (mut id, mut speed, mut radius) = (Vec::new(), Vec::new(), Vec::new());
         let mut q = sim
             .world()
             .query::<(&BodyId, &Pose, &Velocity, &ShapeRef, &Inertia)>();
-        // In id order, so that the files of two runs compare line by line.
+        // In id order, so that the files of two runs compare array by array.
         let mut bodies: Vec<_> = q.iter().collect();
         bodies.sort_by_key(|b| *b.0);
         for (body, pose, vel, shape, _) in bodies {
             let s = sim.shape(*shape);
-            let n = poly.add_shape(s, pose);
+            let n = add_shape(&mut mesh, s, pose);
             for _ in 0..n {
                 id.push(Real::from(body.0));
                 speed.push(vel.linear.norm());
                 radius.push(s.radius());
             }
         }
-        poly.scalars = vec![("id", id), ("speed", speed), ("radius", radius)];
-        let name = format!("bodies-{:09}.vtk", sim.steps());
-        write_atomic(
-            &self.dir.join("vtk").join(&name),
-            poly.text("talus bodies").as_bytes(),
-        )?;
-        self.series.push((sim.time(), format!("vtk/{name}")));
-        let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
-        for (t, f) in &self.series {
-            let _ = writeln!(pvd, "<DataSet timestep=\"{t}\" file=\"{f}\"/>");
-        }
-        pvd.push_str("</Collection>\n</VTKFile>\n");
-        write_atomic(&self.dir.join("bodies.pvd"), pvd.as_bytes())
+        mesh.set_cell_scalar("id", id);
+        mesh.set_cell_scalar("speed", speed);
+        mesh.set_cell_scalar("radius", radius);
+        let stem = self.dir.join("vtk").join(format!("bodies-{:09}", sim.steps()));
+        let path = mesh.write(&stem, "talus bodies", self.format)?;
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        self.series.push(sim.time(), format!("vtk/{name}"));
+        self.series.write(&self.dir.join("bodies.pvd"))
     }
 }
 
@@ -127,14 +106,15 @@ impl Observer for VtkObserver {
     fn start(&mut self, sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         self.dir = out_dir.to_path_buf();
         std::fs::create_dir_all(out_dir.join("vtk"))?;
-        let mut poly = Poly::default();
+        let mut mesh = CellMesh::default();
         let mut q = sim.world().query::<(&Pose, &ShapeRef, &Support)>();
         for (pose, shape, _) in q.iter() {
-            poly.add_shape(sim.shape(*shape), pose);
+            add_shape(&mut mesh, sim.shape(*shape), pose);
         }
-        write_atomic(
-            &out_dir.join("vtk").join("supports.vtk"),
-            poly.text("talus supports").as_bytes(),
+        mesh.write(
+            &out_dir.join("vtk").join("supports"),
+            "talus supports",
+            self.format,
         )?;
         self.next = sim.time();
         self.sample(sim)
@@ -154,15 +134,10 @@ talus_core::inventory::submit! {
         name: "vtk",
         origin: talus_core::origin!(),
         summary: "bodies' core polyhedra (world frame, cell data id, speed, radius) every `interval` \
-                  -> vtk/bodies-<step>.vtk, bodies.pvd (ParaView series), vtk/supports.vtk",
-        params: &[ParamSpec {
-            name: "interval",
-            unit: "s",
-            meaning: "simulated time between two files",
-            domain: Domain::POSITIVE,
-            default: Some(0.1),
-        }],
-        build: |p| Ok(Box::new(VtkObserver { interval: p.get("interval"), next: 0.0, dir: PathBuf::new(), series: Vec::new() })),
+                  -> vtk/bodies-<step>.vtu (compressed VTK XML; .vtk legacy ASCII with \
+                  legacy_ascii: 1), bodies.pvd (ParaView series), vtk/supports.vtu",
+        params: PARAMS,
+        build: |p| Ok(Box::new(VtkObserver::new(p.get("interval"), Format::from_flag(p.get("legacy_ascii"))?))),
     }
 }
 
