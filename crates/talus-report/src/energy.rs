@@ -8,6 +8,23 @@
 //! material), a pair of two different materials as brick-support (in the baseline, `brick` and
 //! `forex`, the boards' and the box's plastic).
 
+/// A row of `energy.csv`: the fixed columns by name, and the columns of the material pairs
+/// (their names depend on the scenario) by name in `other`.
+#[derive(serde::Deserialize)]
+#[allow(non_snake_case)] // the fields are named as the columns, units included
+struct EnergyRow {
+    time_s: f64,
+    potential_J: f64,
+    kinetic_x_J: f64,
+    kinetic_y_J: f64,
+    kinetic_z_J: f64,
+    kinetic_rotation_J: f64,
+    stored_elastic_J: f64,
+    balance_error_J: f64,
+    #[serde(flatten)]
+    other: std::collections::BTreeMap<String, f64>,
+}
+
 /// The budget over time, the dissipation grouped by the four kinds of the paper.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EnergyTable {
@@ -40,29 +57,18 @@ fn same_material(pair: &str) -> bool {
 }
 
 impl EnergyTable {
-    /// Parses the text of `energy.csv`; `what` names it in errors.
+    /// Parses the text of `energy.csv`; `what` names it in errors. Every value must be finite.
     pub fn parse(text: &str, what: &str) -> Result<Self, String> {
-        let mut lines = text.lines();
-        let head: Vec<&str> = lines.next().unwrap_or_default().trim().split(',').collect();
-        let col = |name: &str| {
-            head.iter()
-                .position(|h| *h == name)
-                .ok_or_else(|| format!("{what}: no column `{name}`"))
+        let expect = talus_csv::Expect {
+            header: None,
+            finite: true,
         };
-        let fixed = [
-            col("time_s")?,
-            col("potential_J")?,
-            col("kinetic_x_J")?,
-            col("kinetic_y_J")?,
-            col("kinetic_z_J")?,
-            col("kinetic_rotation_J")?,
-            col("stored_elastic_J")?,
-            col("balance_error_J")?,
-        ];
-        // (column, kind) of each dissipation column.
+        let table = talus_csv::parse::<EnergyRow>(text, what, expect)?;
+        // (name, kind) of each dissipation column, kinds in the order of `dissipated`.
         let mut diss = Vec::new();
+        let mut rolling_cols = Vec::new();
         let mut pairs = Vec::new();
-        for (k, h) in head.iter().enumerate() {
+        for h in &table.header {
             for (prefix, friction) in [
                 ("dissipated_normal_", false),
                 ("dissipated_friction_", true),
@@ -75,54 +81,38 @@ impl EnergyTable {
                         (true, false) => 2,
                         (false, false) => 3,
                     };
-                    diss.push((k, kind));
+                    diss.push((h.as_str(), kind));
                     if !pairs.iter().any(|(p, _)| p == pair) {
                         pairs.push((pair.to_string(), bb));
                     }
                 }
             }
+            if h.starts_with("dissipated_rolling_") && h.ends_with("_J") {
+                rolling_cols.push(h.as_str());
+            }
         }
-        let rolling_cols: Vec<usize> = head
-            .iter()
-            .enumerate()
-            .filter(|(_, h)| h.starts_with("dissipated_rolling_") && h.ends_with("_J"))
-            .map(|(k, _)| k)
-            .collect();
         let mut t = EnergyTable {
             pairs,
             ..Default::default()
         };
-        for (n, line) in lines.enumerate() {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let f: Result<Vec<f64>, _> = line.split(',').map(|x| x.trim().parse::<f64>()).collect();
-            let f = f.map_err(|e| format!("{what}: line {}: {e}", n + 2))?;
-            if f.len() != head.len() {
-                return Err(format!(
-                    "{what}: line {}: {} fields for {} columns",
-                    n + 2,
-                    f.len(),
-                    head.len()
-                ));
-            }
-            t.time.push(f[fixed[0]]);
-            t.potential.push(f[fixed[1]]);
-            for d in 0..3 {
-                t.kinetic[d].push(f[fixed[2 + d]]);
-            }
-            t.rotation.push(f[fixed[5]]);
-            t.stored.push(f[fixed[6]]);
-            t.balance_error.push(f[fixed[7]]);
+        for r in &table.rows {
+            t.time.push(r.time_s);
+            t.potential.push(r.potential_J);
+            t.kinetic[0].push(r.kinetic_x_J);
+            t.kinetic[1].push(r.kinetic_y_J);
+            t.kinetic[2].push(r.kinetic_z_J);
+            t.rotation.push(r.kinetic_rotation_J);
+            t.stored.push(r.stored_elastic_J);
+            t.balance_error.push(r.balance_error_J);
             let mut by_kind = [0.0; 4];
-            for &(k, kind) in &diss {
-                by_kind[kind] += f[k];
+            for &(name, kind) in &diss {
+                by_kind[kind] += r.other[name];
             }
             for d in 0..4 {
                 t.dissipated[d].push(by_kind[d]);
             }
             if !rolling_cols.is_empty() {
-                t.rolling.push(rolling_cols.iter().map(|&k| f[k]).sum());
+                t.rolling.push(rolling_cols.iter().map(|&name| r.other[name]).sum());
             }
         }
         if t.time.is_empty() {

@@ -314,7 +314,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     )?;
 
     // Figure 6b.
-    let front = inputs::optional_csv(&run_dir.join("front.csv"), false, talus_obs_front::parse)?;
+    let front = inputs::optional_csv(&run_dir.join("front.csv"), talus_obs_front::parse)?;
     if let Some(f) = &front {
         draw(
             "fig6b-front.png",
@@ -328,7 +328,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     }
 
     // Figure 8.
-    let energy = inputs::optional_csv(&run_dir.join("energy.csv"), true, EnergyTable::parse)?;
+    let energy = inputs::optional_csv(&run_dir.join("energy.csv"), EnergyTable::parse)?;
     if let Some(e) = &energy {
         draw(
             "fig8-energy.png",
@@ -340,7 +340,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     }
 
     // Figure 9.
-    let slices = inputs::optional_csv(&run_dir.join("slices.csv"), false, talus_obs_slices::parse)?;
+    let slices = inputs::optional_csv(&run_dir.join("slices.csv"), talus_obs_slices::parse)?;
     if let Some(s) = &slices {
         draw(
             "fig9-slices.png",

@@ -110,26 +110,28 @@ impl Observer for EnergyObserver {
             return Ok(false);
         }
         // Rows up to the checkpoint's time (written with 6 decimals); the row of that time must
-        // be there, and the rows after it (the interrupted run's last ones) are dropped.
+        // be there, and the rows after it (the interrupted run's last ones) are dropped, as is
+        // a torn last row (no end of line).
+        let complete = &text[..text.rfind('\n').map_or(0, |k| k + 1)];
+        let expect = talus_csv::Expect {
+            header: None,
+            finite: false,
+        };
+        let Ok(table) = talus_csv::parse::<ResumeRow>(complete, &path.display().to_string(), expect)
+        else {
+            return Ok(false);
+        };
         let slack = (0.5 * sim.settings().dt).max(1e-6);
+        let lines: Vec<&str> = complete.lines().collect();
         let (mut kept, mut last) = (head.clone(), None);
-        for line in text[head.len()..].lines() {
-            let t: Real = match line.split(',').next().map(str::parse) {
-                Some(Ok(t)) => t,
-                _ => break, // a torn last row
-            };
-            if t > sim.time() + slack {
+        for (row, &line) in table.rows.iter().zip(&table.lines) {
+            if row.time_s > sim.time() + slack {
                 break;
             }
-            let err: Real = line
-                .rsplit(',')
-                .next()
-                .and_then(|x| x.parse().ok())
-                .unwrap_or(Real::NAN);
-            self.worst = self.worst.max(err.abs());
-            kept.push_str(line);
+            self.worst = self.worst.max(row.balance_error_J.abs());
+            kept.push_str(lines[line as usize - 1]);
             kept.push('\n');
-            last = Some(t);
+            last = Some(row.time_s);
         }
         if last.is_none_or(|t| (t - sim.time()).abs() > slack) {
             return Ok(false);
@@ -150,6 +152,14 @@ impl EnergyObserver {
             None => Ok(()),
         }
     }
+}
+
+/// What a resume reads of a row of `energy.csv`: its time (s) and the balance error (J).
+#[derive(serde::Deserialize)]
+#[allow(non_snake_case)] // the fields are named as the columns, units included
+struct ResumeRow {
+    time_s: Real,
+    balance_error_J: Real,
 }
 
 talus_core::inventory::submit! {

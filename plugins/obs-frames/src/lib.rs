@@ -176,44 +176,50 @@ pub fn format_frame(rows: &[FrameRow]) -> String {
     s
 }
 
+/// A row of a frame file as written, columns by name.
+#[derive(serde::Deserialize)]
+struct FrameCsvRow {
+    id: u32,
+    x: Real,
+    y: Real,
+    z: Real,
+    qw: Real,
+    qi: Real,
+    qj: Real,
+    qk: Real,
+    vx: Real,
+    vy: Real,
+    vz: Real,
+    wx: Real,
+    wy: Real,
+    wz: Real,
+}
+
+/// A row of `index.csv`: the time of a frame (s) and its file, relative to `frames/`.
+#[derive(serde::Deserialize)]
+struct IndexRow {
+    time_s: Real,
+    file: String,
+}
+
 /// Parses the text of a frame file; `what` names it in errors.
 pub fn parse_frame(text: &str, what: &str) -> Result<Vec<FrameRow>, String> {
-    let mut lines = text.lines();
-    let head = lines.next().unwrap_or_default().trim();
-    if head != HEADER {
-        return Err(format!("{what}: header `{head}`, expected `{HEADER}`"));
-    }
-    let mut rows = Vec::new();
-    for (k, line) in lines.enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 14 {
-            return Err(format!(
-                "{what}: line {}: {} fields, expected 14",
-                k + 2,
-                f.len()
-            ));
-        }
-        let num = |i: usize| -> Result<Real, String> {
-            f[i].trim()
-                .parse::<Real>()
-                .map_err(|e| format!("{what}: line {}: field {}: {e}", k + 2, i + 1))
-        };
-        let id = f[0]
-            .trim()
-            .parse::<u32>()
-            .map_err(|e| format!("{what}: line {}: id: {e}", k + 2))?;
-        rows.push(FrameRow {
-            id,
-            position: [num(1)?, num(2)?, num(3)?],
-            orientation: [num(4)?, num(5)?, num(6)?, num(7)?],
-            velocity: [num(8)?, num(9)?, num(10)?],
-            angular_velocity: [num(11)?, num(12)?, num(13)?],
-        });
-    }
-    Ok(rows)
+    let expect = talus_csv::Expect {
+        header: Some(HEADER),
+        finite: false,
+    };
+    let table = talus_csv::parse::<FrameCsvRow>(text, what, expect)?;
+    Ok(table
+        .rows
+        .into_iter()
+        .map(|r| FrameRow {
+            id: r.id,
+            position: [r.x, r.y, r.z],
+            orientation: [r.qw, r.qi, r.qj, r.qk],
+            velocity: [r.vx, r.vy, r.vz],
+            angular_velocity: [r.wx, r.wy, r.wz],
+        })
+        .collect())
 }
 
 /// Reads a frame file.
@@ -230,24 +236,15 @@ pub fn list_frames(run_dir: &Path) -> Result<Vec<FrameEntry>, String> {
     let mut out = Vec::new();
     let index = dir.join(INDEX_FILE);
     if let Ok(text) = std::fs::read_to_string(&index) {
-        for (k, line) in text.lines().enumerate().skip(1) {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let (t, f) = line.split_once(',').ok_or_else(|| {
-                format!(
-                    "{}: line {}: expected `time_s,file`",
-                    index.display(),
-                    k + 1
-                )
-            })?;
-            let time = t
-                .trim()
-                .parse::<Real>()
-                .map_err(|e| format!("{}: line {}: {e}", index.display(), k + 1))?;
+        let expect = talus_csv::Expect {
+            header: Some("time_s,file"),
+            finite: false,
+        };
+        let table = talus_csv::parse::<IndexRow>(&text, &index.display().to_string(), expect)?;
+        for r in table.rows {
             out.push(FrameEntry {
-                time,
-                path: dir.join(f.trim()),
+                time: r.time_s,
+                path: dir.join(&r.file),
             });
         }
     } else {

@@ -64,34 +64,31 @@ pub fn front_position(xs: &[Real], window: Real, min_bricks: usize) -> Option<Re
     Some(v[v.len() - 1])
 }
 
-/// Parses the text of `front.csv`; `what` names it in errors.
+/// A row of `front.csv` as written, columns by name.
+#[derive(serde::Deserialize)]
+struct FrontRow {
+    time_s: Real,
+    x_front_m: Real,
+    v_front_m_per_s: Real,
+}
+
+/// Parses the text of `front.csv`; `what` names it in errors. The front and its velocity are
+/// NaN while not known, so NaN is a value here.
 pub fn parse(text: &str, what: &str) -> Result<Vec<FrontSample>, String> {
-    let mut lines = text.lines();
-    let head = lines.next().unwrap_or_default().trim();
-    if head != HEADER {
-        return Err(format!("{what}: header `{head}`, expected `{HEADER}`"));
-    }
-    let mut out = Vec::new();
-    for (k, line) in lines.enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Result<Vec<Real>, _> = line.split(',').map(|x| x.trim().parse::<Real>()).collect();
-        let f = f.map_err(|e| format!("{what}: line {}: {e}", k + 2))?;
-        if f.len() != 3 {
-            return Err(format!(
-                "{what}: line {}: {} fields, expected 3",
-                k + 2,
-                f.len()
-            ));
-        }
-        out.push(FrontSample {
-            time: f[0],
-            x: f[1],
-            v: f[2],
-        });
-    }
-    Ok(out)
+    let expect = talus_csv::Expect {
+        header: Some(HEADER),
+        finite: false,
+    };
+    let table = talus_csv::parse::<FrontRow>(text, what, expect)?;
+    Ok(table
+        .rows
+        .into_iter()
+        .map(|r| FrontSample {
+            time: r.time_s,
+            x: r.x_front_m,
+            v: r.v_front_m_per_s,
+        })
+        .collect())
 }
 
 /// Reads `front.csv` of a run folder.

@@ -201,34 +201,40 @@ pub fn totals(rows: &[Slice]) -> [Real; 4] {
     t
 }
 
-/// Parses the text of `slices.csv`; `what` names it in errors.
+/// A row of `slices.csv` as written, columns by name.
+#[derive(serde::Deserialize)]
+#[allow(non_snake_case)] // the fields are named as the columns, units included
+struct SliceRow {
+    x_min_m: Real,
+    x_max_m: Real,
+    brick_support_friction_J: Real,
+    brick_brick_friction_J: Real,
+    brick_brick_normal_J: Real,
+    brick_support_normal_J: Real,
+}
+
+/// Parses the text of `slices.csv`; `what` names it in errors. The end slices reach to
+/// infinity, so infinities are values here.
 pub fn parse(text: &str, what: &str) -> Result<Vec<Slice>, String> {
-    let mut lines = text.lines();
-    let head = lines.next().unwrap_or_default().trim();
-    if head != HEADER {
-        return Err(format!("{what}: header `{head}`, expected `{HEADER}`"));
-    }
-    let mut rows = Vec::new();
-    for (k, line) in lines.enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Result<Vec<Real>, _> = line.split(',').map(|x| x.trim().parse::<Real>()).collect();
-        let f = f.map_err(|e| format!("{what}: line {}: {e}", k + 2))?;
-        if f.len() != 6 {
-            return Err(format!(
-                "{what}: line {}: {} fields, expected 6",
-                k + 2,
-                f.len()
-            ));
-        }
-        rows.push(Slice {
-            x_min: f[0],
-            x_max: f[1],
-            energy: [f[2], f[3], f[4], f[5]],
-        });
-    }
-    Ok(rows)
+    let expect = talus_csv::Expect {
+        header: Some(HEADER),
+        finite: false,
+    };
+    let table = talus_csv::parse::<SliceRow>(text, what, expect)?;
+    Ok(table
+        .rows
+        .into_iter()
+        .map(|r| Slice {
+            x_min: r.x_min_m,
+            x_max: r.x_max_m,
+            energy: [
+                r.brick_support_friction_J,
+                r.brick_brick_friction_J,
+                r.brick_brick_normal_J,
+                r.brick_support_normal_J,
+            ],
+        })
+        .collect())
 }
 
 /// Reads `slices.csv` of a run folder.
