@@ -39,7 +39,11 @@ pub struct Table<T> {
 
 /// Parses `text`, the contents of the CSV file `what` (a path, for the errors), into rows of
 /// type `T`, matched to the columns by name (fields are trimmed; empty lines are skipped).
-pub fn parse<T: DeserializeOwned>(text: &str, what: &str, expect: Expect) -> Result<Table<T>, String> {
+pub fn parse<T: DeserializeOwned>(
+    text: &str,
+    what: &str,
+    expect: Expect,
+) -> Result<Table<T>, String> {
     if !text.is_empty() && !text.ends_with('\n') {
         return Err(format!(
             "{what}: line {}: the last row is cut short (no end of line): the file was truncated",
@@ -127,7 +131,10 @@ impl<'a> LineCounter<'a> {
                 line: 1,
             };
         }
-        self.line += self.text[self.byte..end].iter().filter(|&&b| b == b'\n').count() as u64;
+        self.line += self.text[self.byte..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64;
         self.byte = end;
         self.line
     }
@@ -159,7 +166,10 @@ fn describe(
                         csv::DeserializeErrorKind::ParseInt(_) => "a whole number",
                         _ => "a number",
                     };
-                    format!("{what}: line {line}, field {}: `{t}` is not {what_kind}", f + 1)
+                    format!(
+                        "{what}: line {line}, field {}: `{t}` is not {what_kind}",
+                        f + 1
+                    )
                 }
                 (Some(f), _, k) => format!("{what}: line {line}, field {}: {k}", f + 1),
                 (None, _, k) => format!("{what}: line {line}: {k}"),
@@ -189,8 +199,18 @@ mod tests {
 
     #[test]
     fn rows_are_typed_and_errors_name_the_line_and_field() {
-        let t: Table<Row> = parse("time_s,id\n0.5, 3\n\n1e-3,4\n", "f.csv", Expect::default()).unwrap();
-        assert_eq!(t.rows, vec![Row { time_s: 0.5, id: 3 }, Row { time_s: 1e-3, id: 4 }]);
+        let t: Table<Row> =
+            parse("time_s,id\n0.5, 3\n\n1e-3,4\n", "f.csv", Expect::default()).unwrap();
+        assert_eq!(
+            t.rows,
+            vec![
+                Row { time_s: 0.5, id: 3 },
+                Row {
+                    time_s: 1e-3,
+                    id: 4
+                }
+            ]
+        );
         assert_eq!(t.lines, vec![2, 4]);
         let e = parse::<Row>("time_s,id\n0.5,3\n0.1,x\n", "f.csv", Expect::default()).unwrap_err();
         assert_eq!(e, "f.csv: line 3, field 2: `x` is not a whole number");
@@ -200,7 +220,10 @@ mod tests {
         assert_eq!(e, "f.csv: line 2: 1 fields, expected 2");
         let e = parse::<Row>("time_s,id\n0.5,3\n0.6,", "f.csv", Expect::default()).unwrap_err();
         assert!(e.contains("line 3") && e.contains("cut short"), "{e}");
-        let strict = Expect { header: Some("time_s,id"), finite: true };
+        let strict = Expect {
+            header: Some("time_s,id"),
+            finite: true,
+        };
         let e = parse::<Row>("time_s,ids\n0.5,3\n", "f.csv", strict).unwrap_err();
         assert_eq!(e, "f.csv: header `time_s,ids`, expected `time_s,id`");
         let e = parse::<Row>("time_s,id\nNaN,3\n", "f.csv", strict).unwrap_err();
@@ -212,7 +235,8 @@ mod tests {
 
     #[test]
     fn columns_beyond_the_fixed_ones_are_read_by_name() {
-        let t: Table<Open> = parse("time_s,a_J,b_J\n0,1.5,-2\n", "e.csv", Expect::default()).unwrap();
+        let t: Table<Open> =
+            parse("time_s,a_J,b_J\n0,1.5,-2\n", "e.csv", Expect::default()).unwrap();
         assert_eq!(t.rows[0].rest["a_J"], 1.5);
         assert_eq!(t.rows[0].rest["b_J"], -2.0);
         let e = parse::<Open>("time_s,a_J\n0,zz\n", "e.csv", Expect::default()).unwrap_err();

@@ -112,7 +112,8 @@ impl EnergyTable {
                 t.dissipated[d].push(by_kind[d]);
             }
             if !rolling_cols.is_empty() {
-                t.rolling.push(rolling_cols.iter().map(|&name| r.other[name]).sum());
+                t.rolling
+                    .push(rolling_cols.iter().map(|&name| r.other[name]).sum());
             }
         }
         if t.time.is_empty() {

@@ -113,9 +113,7 @@ pub(crate) fn write_vtk(vtk: Vtk, path: &Path, format: Format) -> std::io::Resul
             let xml = vtk
                 .try_into_xml_format(Compressor::ZLib, ZLIB_LEVEL)
                 .map_err(|e| vtk_error(path, e))?;
-            write_atomic_with(path, |w| {
-                xml.write(w).map_err(|e| vtk_error(path, e))
-            })
+            write_atomic_with(path, |w| xml.write(w).map_err(|e| vtk_error(path, e)))
         }
         Format::LegacyAscii => {
             let mut text = String::new();

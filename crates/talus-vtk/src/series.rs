@@ -106,7 +106,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("s.pvd");
         let mut s = Series::default();
-        for (k, t) in [0.0, 0.1, 0.30000000000000004, 1.0 / 3.0].iter().enumerate() {
+        for (k, t) in [0.0, 0.1, 0.30000000000000004, 1.0 / 3.0]
+            .iter()
+            .enumerate()
+        {
             s.push(*t, format!("vtk/f-{k}.vtu"));
         }
         s.write(&path).unwrap();
@@ -115,9 +118,16 @@ mod tests {
         let mut cut = back.clone();
         cut.truncate_after(0.1);
         assert_eq!(cut.entries().len(), 2);
-        std::fs::write(&path, s.pvd_text().replace("timestep=\"0.1\"", "timestep=\"x\"")).unwrap();
+        std::fs::write(
+            &path,
+            s.pvd_text().replace("timestep=\"0.1\"", "timestep=\"x\""),
+        )
+        .unwrap();
         let e = Series::read(&path).unwrap_err().to_string();
-        assert!(e.contains("s.pvd") && e.contains("DataSet 2") && e.contains("`x`"), "{e}");
+        assert!(
+            e.contains("s.pvd") && e.contains("DataSet 2") && e.contains("`x`"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -117,7 +117,8 @@ impl Observer for EnergyObserver {
             header: None,
             finite: false,
         };
-        let Ok(table) = talus_csv::parse::<ResumeRow>(complete, &path.display().to_string(), expect)
+        let Ok(table) =
+            talus_csv::parse::<ResumeRow>(complete, &path.display().to_string(), expect)
         else {
             return Ok(false);
         };

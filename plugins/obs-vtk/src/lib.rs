@@ -94,7 +94,10 @@ impl VtkObserver {
         mesh.set_cell_scalar("id", id);
         mesh.set_cell_scalar("speed", speed);
         mesh.set_cell_scalar("radius", radius);
-        let stem = self.dir.join("vtk").join(format!("bodies-{:09}", sim.steps()));
+        let stem = self
+            .dir
+            .join("vtk")
+            .join(format!("bodies-{:09}", sim.steps()));
         let path = mesh.write(&stem, "talus bodies", self.format)?;
         let name = path.file_name().unwrap_or_default().to_string_lossy();
         self.series.push(sim.time(), format!("vtk/{name}"));
