@@ -424,6 +424,16 @@ pub fn v3(a: Vec3) -> Vector {
 /// Frames closer than this fraction of a period to the grid count as on it.
 const GRID_TOLERANCE: Real = 0.02;
 
+/// A row of a trajectory file, by position: `time,point,x,y,z` (s, id, m).
+#[derive(serde::Deserialize)]
+struct TrajectoryRow {
+    time: Real,
+    point: u32,
+    x: Real,
+    y: Real,
+    z: Real,
+}
+
 /// Parses and checks the CSV of tracked points. `csv` is its text and `file` its path; the frame
 /// rate and the RON file (path and text) are those of the impact, for the errors that concern them.
 pub fn parse_trajectory(
@@ -450,13 +460,12 @@ pub fn parse_trajectory(
     let mut t0: Option<(Real, usize)> = None;
     let mut last_line = 0;
     let mut header_seen = false;
-    for (k, raw) in csv.lines().enumerate() {
-        let line = k + 1;
-        let l = raw.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = l.split(',').map(str::trim).collect();
+    let records = talus_csv::records(csv, &file.display().to_string(), Some(b'#'))
+        .map_err(|e| CalibrationError::file(file, e))?;
+    for (line, record) in records {
+        let line = line as usize;
+        let fields: Vec<&str> = record.iter().collect();
+        let l = fields.join(",");
         if !header_seen && fields[0].chars().next().is_some_and(|c| c.is_alphabetic()) {
             let want = ["time", "point", "x", "y", "z"];
             let ok = fields.len() == 5
@@ -487,29 +496,45 @@ pub fn parse_trajectory(
                 ),
             ));
         }
-        let num = |s: &str, what: &str| -> Result<Real, CalibrationError> {
-            match s.parse::<Real>() {
-                Ok(x) if x.is_finite() => Ok(x),
-                _ => Err(CalibrationError::at(
+        // The row by position; a field that does not parse is named as the old reader named it.
+        let row: Result<TrajectoryRow, _> = record.deserialize(None);
+        let row = match row {
+            Ok(r) => r,
+            Err(e) => {
+                let f = match e.kind() {
+                    talus_csv::csv::ErrorKind::Deserialize { err, .. } => {
+                        err.field().unwrap_or(0) as usize
+                    }
+                    _ => 0,
+                };
+                let what = ["time", "point id", "x", "y", "z"][f.min(4)];
+                let kind = if f == 1 {
+                    "a whole number"
+                } else {
+                    "a finite number"
+                };
+                return Err(CalibrationError::at(
                     file,
                     line,
-                    format!("{what} `{s}` is not a finite number"),
-                )),
+                    format!("{what} `{}` is not {kind}", fields[f.min(4)]),
+                ));
             }
         };
-        let t = num(fields[0], "time")?;
-        let id: u32 = fields[1].parse().map_err(|_| {
-            CalibrationError::at(
-                file,
-                line,
-                format!("point id `{}` is not a whole number", fields[1]),
-            )
-        })?;
-        let p = Vector::new(
-            num(fields[2], "x")?,
-            num(fields[3], "y")?,
-            num(fields[4], "z")?,
-        );
+        for (k, v) in [(0, row.time), (2, row.x), (3, row.y), (4, row.z)] {
+            if !v.is_finite() {
+                return Err(CalibrationError::at(
+                    file,
+                    line,
+                    format!(
+                        "{} `{}` is not a finite number",
+                        ["time", "", "x", "y", "z"][k],
+                        fields[k]
+                    ),
+                ));
+            }
+        }
+        let (t, id) = (row.time, row.point);
+        let p = Vector::new(row.x, row.y, row.z);
         let Some(&marker) = slot.get(&id) else {
             return Err(CalibrationError::at(
                 file,

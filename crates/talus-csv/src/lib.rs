@@ -13,6 +13,7 @@
 //! (it depends only on `csv` and `serde`), so that each of them reads with it and none has to
 //! depend on another for it.
 
+pub use csv;
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
@@ -95,6 +96,32 @@ pub fn parse<T: DeserializeOwned>(
     Ok(table)
 }
 
+/// The records of a CSV text without a fixed header (files made by other programs, such as
+/// tracked trajectories), each with its line: fields trimmed, any number of fields per record
+/// (the caller says what it expects), empty lines and, with `comment`, the lines that begin
+/// with that byte skipped. Deserialize each with `record.deserialize::<T>(None)` (by position).
+pub fn records(
+    text: &str,
+    what: &str,
+    comment: Option<u8>,
+) -> Result<Vec<(u64, csv::StringRecord)>, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(comment)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut lines = LineCounter::new(text);
+    lines.comment = comment;
+    let mut out = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| describe(what, &e, None, &mut lines))?;
+        let line = lines.line_at(record.position().map_or(0, |p| p.byte()));
+        out.push((line, record));
+    }
+    Ok(out)
+}
+
 /// Reads the CSV file at `path` into rows of type `T` (see [`parse`]).
 pub fn read<T: DeserializeOwned>(path: &Path, expect: Expect) -> Result<Table<T>, String> {
     let text = std::fs::read_to_string(path)
@@ -107,6 +134,8 @@ struct LineCounter<'a> {
     text: &'a [u8],
     byte: usize,
     line: u64,
+    /// The byte that begins a comment line, if the reader skips them.
+    comment: Option<u8>,
 }
 
 impl<'a> LineCounter<'a> {
@@ -115,21 +144,30 @@ impl<'a> LineCounter<'a> {
             text: text.as_bytes(),
             byte: 0,
             line: 1,
+            comment: None,
         }
     }
 
     fn line_at(&mut self, byte: u64) -> u64 {
         let mut end = (byte as usize).min(self.text.len());
-        // A record's offset is where the reader began, before the empty lines it skipped.
-        while end < self.text.len() && matches!(self.text[end], b'\n' | b'\r') {
-            end += 1;
+        // A record's offset is where the reader began, before the empty (and comment) lines it
+        // skipped.
+        loop {
+            while end < self.text.len() && matches!(self.text[end], b'\n' | b'\r') {
+                end += 1;
+            }
+            if end < self.text.len() && Some(self.text[end]) == self.comment {
+                end += self.text[end..]
+                    .iter()
+                    .position(|&b| b == b'\n')
+                    .unwrap_or(self.text.len() - end);
+                continue;
+            }
+            break;
         }
         if end < self.byte {
-            *self = LineCounter {
-                text: self.text,
-                byte: 0,
-                line: 1,
-            };
+            self.byte = 0;
+            self.line = 1;
         }
         self.line += self.text[self.byte..end]
             .iter()
@@ -231,6 +269,18 @@ mod tests {
         // Without `finite`, a NaN is a value.
         let t: Table<Row> = parse("time_s,id\nNaN,3\n", "f.csv", Expect::default()).unwrap();
         assert!(t.rows[0].time_s.is_nan());
+    }
+
+    #[test]
+    fn records_skip_comments_and_keep_their_lines() {
+        let text = "# made by hand\ntime,point\n\n0.1, 3\n# a note\n0.2,4,5\n";
+        let r = records(text, "t.csv", Some(b'#')).unwrap();
+        let lines: Vec<u64> = r.iter().map(|(l, _)| *l).collect();
+        assert_eq!(lines, vec![2, 4, 6]);
+        assert_eq!(r[1].1.get(1), Some("3"));
+        assert_eq!(r[2].1.len(), 3);
+        let (t, p): (f64, u32) = r[1].1.deserialize(None).unwrap();
+        assert_eq!((t, p), (0.1, 3));
     }
 
     #[test]
