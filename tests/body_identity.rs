@@ -37,13 +37,12 @@ fn run(out: &Path, extra: &[&str]) {
     assert!(status.success(), "talus run {extra:?} failed");
 }
 
-/// The rows of a CSV file after its header, split at commas.
+/// The rows of a CSV file after its header, each field as written (the shared reader checks
+/// that every row has the header's number of fields and ends with its end of line).
 fn rows(path: &Path) -> Vec<Vec<String>> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+    talus_csv::read::<Vec<String>>(path, Default::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .rows
 }
 
 fn num(s: &str) -> f64 {

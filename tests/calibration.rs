@@ -182,15 +182,16 @@ fn line_count(text: &str) -> usize {
 
 /// 1-based line of the first data row whose time is at least `t` (s).
 fn first_row_at(csv: &str, t: f64) -> usize {
-    csv.lines()
-        .position(|l| {
-            l.split(',')
-                .next()
+    talus_csv::records(csv, "trajectory", Some(b'#'))
+        .unwrap()
+        .iter()
+        .find(|(_, r)| {
+            r.get(0)
                 .and_then(|x| x.parse::<f64>().ok())
                 .is_some_and(|x| x >= t - 1e-9)
         })
         .unwrap()
-        + 1
+        .0 as usize
 }
 
 #[test]
@@ -290,9 +291,10 @@ fn synthetic_impacts_are_reproducible() {
         let made = std::fs::read_to_string(stem.with_extension("csv")).unwrap();
         let kept = std::fs::read_to_string(shipped(&format!("{name}.csv"))).unwrap();
         let rows = |t: &str| -> Vec<Vec<String>> {
-            t.lines()
-                .filter(|l| !l.starts_with('#'))
-                .map(|l| l.split(',').map(str::to_string).collect())
+            talus_csv::records(t, name, Some(b'#'))
+                .unwrap()
+                .into_iter()
+                .map(|(_, r)| r.iter().map(str::to_string).collect())
                 .collect()
         };
         let (made, kept) = (rows(&made), rows(&kept));

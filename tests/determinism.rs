@@ -67,11 +67,9 @@ fn one_and_two_threads_give_identical_bits() {
     );
     assert_eq!(one.1, two.1, "dissipated energy differs");
     // The slices hold the dissipation (not all zeros) and the same digits.
+    let slices = talus_obs_slices::parse(&one.2, "slices.csv").unwrap();
     assert!(
-        one.2.lines().skip(1).any(|l| l
-            .split(',')
-            .skip(2)
-            .any(|x| x.parse::<f64>().unwrap() > 0.0)),
+        slices.iter().any(|s| s.energy.iter().any(|&e| e > 0.0)),
         "no dissipation in the slices:\n{}",
         one.2
     );

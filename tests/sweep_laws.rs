@@ -78,44 +78,46 @@ fn laws_quick_sweep_runs_end_to_end() {
     let csv = std::fs::read_to_string(out.join("comparison.csv")).unwrap();
     let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
     println!("{csv}\n{md}");
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // comparison.csv: the first column names the variant, the others are numbers whose
+    // columns depend on the sweep, so a row is its fields by column name.
+    type Row = std::collections::BTreeMap<String, String>;
+    let table = talus_csv::parse::<Row>(&csv, "comparison.csv", Default::default()).unwrap();
+    let name = &table.header[0];
+    let rows: Vec<&Row> = table.rows.iter().collect();
     assert_eq!(rows.len(), 8);
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("no column {name}"))
+    let num = |r: &Row, col: &str| -> f64 {
+        r.get(col)
+            .unwrap_or_else(|| panic!("no column {col}"))
+            .parse()
+            .unwrap_or_else(|e| panic!("{col}: {e}"))
     };
     for r in &rows {
-        assert_eq!(r.len(), header.len());
+        let variant = &r[name];
         // The shares of the four pair/mechanism columns sum to 100 %.
-        let shares: f64 = header
+        let shares: f64 = table
+            .header
             .iter()
-            .enumerate()
-            .filter(|(_, h)| h.starts_with("share_"))
-            .map(|(i, _)| r[i].parse::<f64>().unwrap())
+            .filter(|h| h.starts_with("share_"))
+            .map(|h| num(r, h))
             .sum();
         assert!(
             (shares - 100.0).abs() < 1e-2,
-            "{}: shares sum to {shares}",
-            r[0]
+            "{variant}: shares sum to {shares}"
         );
-        let dissipated: f64 = r[col("dissipated_J")].parse().unwrap();
-        assert!(dissipated > 0.0, "{}", r[0]);
+        let dissipated = num(r, "dissipated_J");
+        assert!(dissipated > 0.0, "{variant}");
         // Energy closes in every run.
-        let err: f64 = r[col("energy_balance_error")].parse().unwrap();
-        assert!(err < 1e-3, "{}: balance error {err}", r[0]);
+        let err = num(r, "energy_balance_error");
+        assert!(err < 1e-3, "{variant}: balance error {err}");
         // Deposit metrics from talus-report: finite, the spread W positive and of the box's
         // order (the box is 0.4 m wide), the mass still on the 45 deg slope at 0.15 s.
-        let w: f64 = r[col("W_cm")].parse().unwrap();
-        let x_cm: f64 = r[col("X_CM_cm")].parse().unwrap();
-        assert!(w > 20.0 && w < 80.0, "{}: W = {w} cm", r[0]);
-        assert!(x_cm < 0.0, "{}: X_CM = {x_cm} cm", r[0]);
+        let w = num(r, "W_cm");
+        let x_cm = num(r, "X_CM_cm");
+        assert!(w > 20.0 && w < 80.0, "{variant}: W = {w} cm");
+        assert!(x_cm < 0.0, "{variant}: X_CM = {x_cm} cm");
     }
     // Same law, different seeds: different runs (the packings differ).
-    assert_ne!(rows[0][col("dissipated_J")], rows[1][col("dissipated_J")]);
+    assert_ne!(rows[0]["dissipated_J"], rows[1]["dissipated_J"]);
     for law in [
         "bilinear",
         "walton-braun",
