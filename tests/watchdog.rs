@@ -1,7 +1,8 @@
 //! The watchdog stops a run that is no longer physical, with a diagnostic naming the bodies and
-//! the time, before anything non-finite is written: a brick far too fast for the Verlet margin,
-//! a brick starting inside the board, bricks started interpenetrating, a brick sinking through
-//! a soft contact, a brick leaving the domain. A scenario may make it warn instead.
+//! the time, before anything non-finite is written: a brick far too fast for the Verlet margin
+//! (at the start, and at the very step it becomes so), a brick starting inside the board, bricks
+//! started interpenetrating, a brick sinking through a soft contact, a brick leaving the domain
+//! (at the step it does), a state made non-finite. A scenario may make it warn instead.
 
 mod common;
 use std::path::{Path, PathBuf};
@@ -160,4 +161,88 @@ fn a_brick_leaving_the_domain_is_stopped() {
         "{err}"
     );
     talus_scenario::checkpoint::read(&out.join("watchdog.json")).expect("readable");
+    // In free fall from y0 = 0.055 m the centre passes below 0.02 m after
+    // t = sqrt(2 x 0.035 m / 9.81 m/s2) = 0.0844723 s: velocity Verlet is exact under constant
+    // gravity, so at the end of step 8448 (8447.23 steps of 1e-5 s), not at the next output time.
+    assert!(err.contains("(after step 8448)"), "{err}");
+    // The last good state is the output before it (every 1e-3 s), readable and resumable.
+    let good = talus_scenario::checkpoint::read(&out.join("last-good.json")).expect("readable");
+    assert!(
+        (good.time - 0.084).abs() < 1e-9,
+        "last good at {} s",
+        good.time
+    );
+    assert!(good.run.is_some(), "it carries its run record");
+}
+
+#[test]
+fn a_brick_becoming_too_fast_is_stopped_at_that_step_before_it_passes_the_board() {
+    // Under 1e7 m/s2 the half-step velocity of step n is g dt (n - 1/2): it passes the margin
+    // per step (5 mm / 1e-5 s = 500 m/s) at step 6 (550 m/s), when the brick has fallen
+    // g (6 dt)^2 / 2 = 18 mm of its 50 mm to the board. The next output time (1e-3 s) would find
+    // it 5 m below the board.
+    let path = edited(
+        "brick-drop.ron",
+        &[("dt: 1e-5,", "dt: 1e-5, gravity: (0.0, -1e7, 0.0),")],
+        "accelerated",
+    );
+    let (code, err, out) = run(&path);
+    assert_eq!(code, STOPPED, "{err}");
+    assert!(
+        err.contains("watchdog (step)") && err.contains("body 1 moves"),
+        "{err}"
+    );
+    assert!(err.contains("(after step 6)"), "{err}");
+    let at_trip = talus_scenario::checkpoint::read(&out.join("watchdog.json")).expect("readable");
+    let y = at_trip.bodies[1].position[1];
+    assert!(
+        (y - (0.055 - 0.018)).abs() < 1e-9,
+        "the brick at y = {y} m, above the board"
+    );
+    let good = talus_scenario::checkpoint::read(&out.join("last-good.json")).expect("readable");
+    assert_eq!(
+        good.time, 0.0,
+        "no output time before the trip: the start state"
+    );
+    nothing_non_finite(&out);
+}
+
+#[test]
+fn a_state_made_non_finite_stops_the_step_loop_at_the_next_step() {
+    use talus_core::watchdog::{Watchdog, WatchdogSettings};
+    let mut b = common::build("brick-drop.ron", &[]);
+    let dog = Watchdog::new(WatchdogSettings::default(), &b.sim);
+    b.sim.set_step_guard(Some(dog.step_guard(&b.sim)));
+    b.sim.advance(10, &mut []);
+    assert!(b.sim.take_step_alarm().is_none(), "a free fall passes");
+    // A NaN put into the world behind the scenario's checks (as a faulty plugin could).
+    let brick = (b
+        .sim
+        .world()
+        .query::<(talus_core::hecs::Entity, &talus_core::Inertia)>()
+        .iter())
+    .map(|(e, _)| e)
+    .next()
+    .unwrap();
+    b.sim
+        .world_mut()
+        .get::<&mut talus_core::Velocity>(brick)
+        .unwrap()
+        .linear
+        .x = f64::NAN;
+    b.sim.advance(1000, &mut []);
+    assert_eq!(
+        b.sim.steps(),
+        11,
+        "stopped at the first step after the fault"
+    );
+    let alarm = b.sim.take_step_alarm().expect("an alarm");
+    assert_eq!((alarm.check, alarm.step), ("non-finite", 11));
+    let trip = dog.check_alarm(&b.sim, &alarm);
+    assert!(
+        trip.message
+            .contains("body 1 has a state that is not finite"),
+        "{trip}"
+    );
+    assert!(!trip.finite);
 }

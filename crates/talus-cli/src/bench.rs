@@ -72,7 +72,8 @@ struct BenchResult {
     /// What the simulation holds, by part, per body (bytes; see `Simulation::memory_use`).
     bytes_per_body: std::collections::BTreeMap<&'static str, f64>,
     prepared_state: String,
-    /// Wall-clock time (s) of one pass of the watchdog over the state (at each output time).
+    /// Wall-clock time (s) of one pass of the watchdog over the state at an output time (the
+    /// checks and the in-memory snapshot of the last good state).
     watchdog_pass_s: f64,
     /// That pass as a fraction of the time of 1000 steps (one output interval of the
     /// baseline).
@@ -171,6 +172,9 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
     reset_peak_rss();
     let before = built.sim.phase_times();
     let (rebuilds0, refreshes0) = (built.sim.list_rebuilds(), built.sim.subcontact_refreshes());
+    // The step guard `talus run` sets (its checks run in the timed steps).
+    let dog = talus_core::watchdog::Watchdog::new(Default::default(), &built.sim);
+    built.sim.set_step_guard(Some(dog.step_guard(&built.sim)));
     let t0 = Instant::now();
     built.sim.advance(opts.steps, &mut []);
     let wall = t0.elapsed().as_secs_f64();
@@ -183,13 +187,16 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         .query::<&talus_core::Inertia>()
         .iter()
         .count();
-    // One pass of the watchdog as `talus run` makes it at each output time (the energy budget
-    // and the checks), against the time of 1000 steps (the baseline's output interval).
-    let dog = talus_core::watchdog::Watchdog::new(Default::default(), &built.sim);
+    // One pass of the watchdog as `talus run` makes it at each output time (the energy budget,
+    // the checks and the snapshot of the last good state kept in memory), against the time of
+    // 1000 steps (the baseline's output interval).
     let t1 = Instant::now();
     let b = built.sim.budget();
-    let tripped = dog.check_sample(&built.sim, (0.0, b.dissipated())).is_err();
+    let tripped = built.sim.take_step_alarm().is_some()
+        || dog.check_sample(&built.sim, (0.0, b.dissipated())).is_err();
+    let kept = built.sim.snapshot();
     let watchdog_pass_s = t1.elapsed().as_secs_f64();
+    drop(kept);
     let stepping = peak_rss_mb();
     let code = status_mb("RssFile:");
     let result = BenchResult {

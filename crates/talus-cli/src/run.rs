@@ -120,16 +120,28 @@ fn drive_with_bar(
     let (mut worst, mut drop): (f64, f64) = (record.worst_balance, record.energy_drop);
     let released = std::cell::Cell::new(drop);
     let mut dog = Watchdog::new(watchdog.clone(), sim);
+    // The last state that passed the checks, kept in memory to be written if a later one fails.
     if let Err(t) = dog.check_start(sim) {
         if dog.report(&t) {
-            trip(&t, &dog, sim, out_dir, true)?;
+            trip(&t, &dog, sim, out_dir, None)?;
         }
     }
+    let mut start = sim.snapshot();
+    start.run = Some(record);
+    let last_good = std::cell::RefCell::new(start);
+    sim.set_step_guard(Some(dog.step_guard(sim)));
     let dog = std::cell::RefCell::new(dog);
     let watch_s = std::cell::Cell::new(0.0);
     let check = |sim: &mut Simulation| {
         let t0 = std::time::Instant::now();
         let _timed = Timed(&watch_s, t0);
+        if let Some(alarm) = sim.take_step_alarm() {
+            let mut dog = dog.borrow_mut();
+            let t = dog.check_alarm(sim, &alarm);
+            if dog.report(&t) {
+                trip(&t, &dog, sim, out_dir, Some(&*last_good.borrow()))?;
+            }
+        }
         let b = sim.budget();
         let error = (b.total() - start_total).abs();
         let r = released
@@ -138,7 +150,7 @@ fn drive_with_bar(
             .max(b.dissipated());
         let mut dog = dog.borrow_mut();
         match dog.check_sample(sim, (error, r)) {
-            Err(t) if dog.report(&t) => trip(&t, &dog, sim, out_dir, false),
+            Err(t) if dog.report(&t) => trip(&t, &dog, sim, out_dir, Some(&*last_good.borrow())),
             _ => Ok(()),
         }
     };
@@ -154,19 +166,20 @@ fn drive_with_bar(
             .max(record.initial_potential - b.potential)
             .max(b.dissipated());
         released.set(drop);
+        let mut snap = sim.snapshot();
+        snap.run = Some(RunRecord {
+            worst_balance: worst,
+            energy_drop: drop,
+            ..record
+        });
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
-                let mut snap = sim.snapshot();
-                snap.run = Some(RunRecord {
-                    worst_balance: worst,
-                    energy_drop: drop,
-                    ..record
-                });
                 checkpoint::write(&out_dir.join("checkpoint.json"), &snap)
                     .map_err(SimulationError::Output)?;
                 next_checkpoint = Some(next + every);
             }
         }
+        *last_good.borrow_mut() = snap;
         let frac = ((p.time - start_time) / (p.end_time - start_time)).clamp(0.0, 1.0);
         bar.set_position((frac * 1000.0) as u64);
         let rate = p.steps as f64 / p.wall_s.max(1e-9);
@@ -208,36 +221,41 @@ impl Drop for Timed<'_> {
 }
 
 /// Reports a failed watchdog check: a warning, or (stopping) the error with a checkpoint of
-/// the state at the trip where it is finite (`watchdog.json`).
+/// the state at the trip where it is finite (`watchdog.json`) and one of the last state that
+/// passed the checks (`last-good.json`: the previous output time, or the start; it carries the
+/// run record, so `--from` resumes from it). `last_good` is `None` before the first step.
 fn trip(
     t: &Trip,
     dog: &Watchdog,
     sim: &mut Simulation,
     out_dir: &Path,
-    at_start: bool,
+    last_good: Option<&talus_core::snapshot::Snapshot>,
 ) -> Result<(), SimulationError> {
     if dog.action() == Action::Warn {
         eprintln!("talus: warning: {t} (the scenario's watchdog warns only)");
         return Ok(());
     }
-    let kept = if at_start {
-        " (refused before the first step; nothing was run)".to_string()
-    } else if t.finite {
+    let Some(last_good) = last_good else {
+        return Err(SimulationError::Watchdog(format!(
+            "{t} (refused before the first step; nothing was run)"
+        )));
+    };
+    let mut kept = String::new();
+    if t.finite {
         let path = out_dir.join("watchdog.json");
-        match checkpoint::write(&path, &sim.snapshot()) {
+        kept += &match checkpoint::write(&path, &sim.snapshot()) {
             Ok(()) => format!("; the state at the trip is in {}", path.display()),
             Err(e) => format!("; its state could not be written: {e}"),
-        }
-    } else {
-        let last = out_dir.join("checkpoint.json");
-        if last.exists() {
-            format!(
-                "; the last good state is the periodic checkpoint {}",
-                last.display()
-            )
-        } else {
-            "; no checkpoint of a good state (set `checkpoint_interval` to keep one)".into()
-        }
+        };
+    }
+    let path = out_dir.join("last-good.json");
+    kept += &match checkpoint::write(&path, last_good) {
+        Ok(()) => format!(
+            "; the last good state (t = {} s) is in {}",
+            last_good.time,
+            path.display()
+        ),
+        Err(e) => format!("; the last good state could not be written: {e}"),
     };
     Err(SimulationError::Watchdog(format!("{t}{kept}")))
 }

@@ -90,7 +90,8 @@ pub fn run_checked(
     while done < total {
         let n = per_sample.min(total - done);
         sim.advance(n, observers);
-        done += n;
+        // A stopping step guard may end the advance early: `check` then reports it.
+        done = sim.steps() - start_step;
         check(sim)?;
         for o in observers.iter_mut() {
             o.sample(sim).map_err(out)?;

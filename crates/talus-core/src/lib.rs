@@ -44,6 +44,8 @@ pub use simulation::{Simulation, SimulationError, SolverSettings};
 pub use talus_geometry as geometry;
 pub use talus_geometry::{Real, Rotation, Vector};
 
+/// The ECS the world is made of ([`Simulation::world`]): its entity and query types.
+pub use hecs;
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
 

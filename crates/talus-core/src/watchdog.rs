@@ -1,14 +1,17 @@
-//! The watchdog: checks that a run is still physical, before its first step and at every
-//! output time, and says which bodies went wrong and when.
+//! The watchdog: checks that a run is still physical, before its first step, after every step
+//! and at every output time, and says which bodies went wrong and when.
 //!
 //! It watches what precedes or marks a blow-up: a number of the state that is not finite, a
 //! free body moving more than the level-1 Verlet margin in one step (the lists can then miss
 //! its contacts: it passes through a board), two bodies overlapping by more than a fraction of
 //! their sweeping radius (the cores interpenetrate: the contact geometry no longer holds), a free
 //! body leaving the domain, and the energy balance error growing beyond a fraction of the
-//! energy released. The checks read the world as synchronised at output times (one pass over
-//! the bodies and the sub-contact mirrors per output, nothing in the step), so they cost
-//! nothing measurable and leave the results bit-identical.
+//! energy released. After every step, a [`StepGuard`] reads what the step's own drift pass
+//! gathered (every number finite, the fastest free body, the box of the free bodies: a few
+//! flops per body in a loop that already reads them) and, when it fails, stops the step loop at
+//! that step; at output times the full checks read the world as synchronised (one pass over the
+//! bodies and the sub-contact mirrors per output) and name the bodies. Neither changes a result:
+//! the results are bit-identical with or without them.
 
 use crate::components::*;
 use crate::simulation::Simulation;
@@ -75,6 +78,88 @@ impl std::fmt::Display for Trip {
     }
 }
 
+/// The checks made after every step, on what the step's drift pass gathered: every body's
+/// state finite, no free body faster than `max_speed`, every free body in `domain`. Set on a
+/// simulation with [`Simulation::set_step_guard`]; a failure is kept as a [`StepAlarm`] until
+/// [`Simulation::take_step_alarm`] reads it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepGuard {
+    /// Box (m) the free bodies must stay in.
+    pub domain: (Vector, Vector),
+    /// Largest speed of a free body (m/s): the Verlet margin per step.
+    pub max_speed: Real,
+    /// Whether a failure ends [`Simulation::advance`] at the step where it happened (a stopping
+    /// watchdog), or only is kept for the next output time (a warning one).
+    pub stop: bool,
+}
+
+/// A failed [`StepGuard`] check: which and when (the bodies are named by the full checks of
+/// the synchronised world that follow it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepAlarm {
+    /// Short name of the check (`non-finite`, `step`, `domain`).
+    pub check: &'static str,
+    /// Simulated time (s) at the end of the step that failed.
+    pub time: Real,
+    /// Step count at the end of that step.
+    pub step: u64,
+    /// What the step's pass found.
+    pub message: String,
+}
+
+impl StepGuard {
+    /// The first check `watch` fails, at `time` after `step` steps.
+    pub(crate) fn test(
+        &self,
+        watch: &crate::solver::bodies::StepWatch,
+        time: Real,
+        step: u64,
+    ) -> Option<StepAlarm> {
+        let alarm = |check, message| {
+            Some(StepAlarm {
+                check,
+                time,
+                step,
+                message,
+            })
+        };
+        if !watch.finite {
+            return alarm(
+                "non-finite",
+                "a position, velocity or angular velocity is not finite".to_string(),
+            );
+        }
+        let (lo, hi) = self.domain;
+        // No free body: the box is empty (lo > hi) and inside any domain.
+        if (0..3)
+            .any(|k| watch.lo[k] <= watch.hi[k] && (watch.lo[k] < lo[k] || watch.hi[k] > hi[k]))
+        {
+            return alarm(
+                "domain",
+                format!(
+                    "the free bodies span {:?} to {:?} m, beyond the domain {:?} to {:?} m",
+                    watch.lo.as_slice(),
+                    watch.hi.as_slice(),
+                    lo.as_slice(),
+                    hi.as_slice()
+                ),
+            );
+        }
+        if watch.fastest_sq > self.max_speed * self.max_speed {
+            return alarm(
+                "step",
+                format!(
+                    "a free body moved at {:.3e} m/s, faster than the Verlet margin per step \
+                     ({:.3e} m/s): its contacts could be missed",
+                    watch.fastest_sq.sqrt(),
+                    self.max_speed
+                ),
+            );
+        }
+        None
+    }
+}
+
 /// A watchdog for one run.
 #[derive(Clone, Debug)]
 pub struct Watchdog {
@@ -120,6 +205,34 @@ impl Watchdog {
     /// The domain free bodies must stay in (m).
     pub fn domain(&self) -> (Vector, Vector) {
         self.domain
+    }
+
+    /// The guard of every step that goes with this watchdog, for `sim`'s settings.
+    pub fn step_guard(&self, sim: &Simulation) -> StepGuard {
+        StepGuard {
+            domain: self.domain,
+            max_speed: sim.settings().pair_margin / sim.settings().dt,
+            stop: self.settings.action == Action::Stop,
+        }
+    }
+
+    /// The trip of a step alarm: the full checks of the state at the step that failed, which
+    /// name the bodies, or the alarm itself when the synchronised state passes them (the
+    /// fastest body's drift speed is a half-step velocity, a little above the synchronised one).
+    pub fn check_alarm(&self, sim: &Simulation, alarm: &StepAlarm) -> Trip {
+        let step = format!(" (after step {})", alarm.step);
+        match self.check_bodies(sim) {
+            Err(mut t) => {
+                t.message += &step;
+                t
+            }
+            Ok(()) => Trip {
+                check: alarm.check,
+                time: alarm.time,
+                message: alarm.message.clone() + &step,
+                finite: alarm.check != "non-finite",
+            },
+        }
     }
 
     /// What a failed check does.

@@ -157,6 +157,10 @@ pub(crate) struct Solver {
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Threads asked for (0: one per core).
     threads: usize,
+    /// The watchdog's checks of every step, if set.
+    guard: Option<crate::watchdog::StepGuard>,
+    /// The first failed check of `guard` not yet taken.
+    alarm: Option<crate::watchdog::StepAlarm>,
 }
 
 /// A DEM simulation: the ECS world of bodies, supports and sub-contacts, and its solver.
@@ -223,6 +227,8 @@ impl Simulation {
                 next_removal: None,
                 pool: None,
                 threads: 0,
+                guard: None,
+                alarm: None,
             },
         })
     }

@@ -210,6 +210,19 @@ impl Simulation {
         s.ledger = EnergyLedger::new(s.materials.len());
     }
 
+    /// Sets (or with `None` removes) the watchdog's checks of every step
+    /// (docs/robustness.md). A stopping guard ends [`Simulation::advance`] at the step that
+    /// failed; either way the failure waits in [`Simulation::take_step_alarm`].
+    pub fn set_step_guard(&mut self, guard: Option<crate::watchdog::StepGuard>) {
+        self.solver.guard = guard;
+    }
+
+    /// The first failed check of the step guard since the last call, if any (taken: the next
+    /// call returns `None` until another step fails).
+    pub fn take_step_alarm(&mut self) -> Option<crate::watchdog::StepAlarm> {
+        self.solver.alarm.take()
+    }
+
     /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
         self.solver.pool = Some(std::sync::Arc::new(make_pool(threads)?));

@@ -37,7 +37,15 @@ impl Simulation {
             if due && self.remove_due_supports() {
                 self.gather();
             }
-            self.step();
+            let watch = self.step();
+            if let Some(guard) = &self.solver.guard {
+                if self.solver.alarm.is_none() {
+                    self.solver.alarm = guard.test(&watch, self.solver.time, self.solver.steps);
+                }
+                if guard.stop && self.solver.alarm.is_some() {
+                    break; // the state of the step that failed, for the diagnostic
+                }
+            }
             if !every.is_empty() {
                 let t0 = Instant::now();
                 let view = StepView {
@@ -250,8 +258,9 @@ impl Simulation {
         });
     }
 
-    /// One velocity-Verlet step on the dense arrays.
-    fn step(&mut self) {
+    /// One velocity-Verlet step on the dense arrays; returns what its drift pass saw for the
+    /// watchdog.
+    fn step(&mut self) -> crate::solver::bodies::StepWatch {
         let s = &mut self.solver;
         let dt = s.settings.dt;
         let g = s.settings.gravity;
@@ -343,6 +352,7 @@ impl Simulation {
 
         s.steps += 1;
         s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
+        motion.watch
     }
 }
 

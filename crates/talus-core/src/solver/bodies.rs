@@ -247,6 +247,55 @@ pub(crate) struct MotionBounds {
     slack_excess: Real,
     /// Largest displacement of a point of a support (m).
     support_moved: Real,
+    /// What the watchdog reads of this step (the same pass, no other).
+    pub watch: StepWatch,
+}
+
+/// What one step's drift pass tells the watchdog: whether every body's state stayed finite, the
+/// fastest free body, and the box of the free bodies' positions (every operation is exact in any
+/// order, so the result does not depend on the threads).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepWatch {
+    /// Every position, velocity and angular velocity finite (a sum of them is: NaN and infinity
+    /// propagate through it, where a max would drop a NaN).
+    pub finite: bool,
+    /// Largest squared speed of a free body during the drift (m²/s²): its step is `|v| dt`.
+    pub fastest_sq: Real,
+    /// Box of the free bodies' positions after the drift (m).
+    pub lo: Vector,
+    /// See `lo`.
+    pub hi: Vector,
+}
+
+impl StepWatch {
+    fn new() -> Self {
+        StepWatch {
+            finite: true,
+            fastest_sq: 0.0,
+            lo: Vector::repeat(Real::INFINITY),
+            hi: Vector::repeat(Real::NEG_INFINITY),
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, b: &BodyState, support: bool) {
+        let sum = b.pos.sum() + b.vel.sum() + b.angvel.sum();
+        self.finite &= sum.is_finite();
+        if !support {
+            self.fastest_sq = self.fastest_sq.max(b.vel.norm_squared());
+            self.lo = self.lo.inf(&b.pos);
+            self.hi = self.hi.sup(&b.pos);
+        }
+    }
+
+    fn merge(a: Self, b: Self) -> Self {
+        StepWatch {
+            finite: a.finite && b.finite,
+            fastest_sq: a.fastest_sq.max(b.fastest_sq),
+            lo: a.lo.inf(&b.lo),
+            hi: a.hi.sup(&b.hi),
+        }
+    }
 }
 
 impl MotionBounds {
@@ -258,6 +307,7 @@ impl MotionBounds {
             reach_most: 0.0,
             slack_excess: Real::NEG_INFINITY,
             support_moved: 0.0,
+            watch: StepWatch::new(),
         }
     }
 
@@ -265,6 +315,7 @@ impl MotionBounds {
     fn add(&mut self, b: &BodyState, support: bool, anchor: &Vector, core_radius: Real) {
         let d = b.pos - anchor;
         let turned = Real::from(b.turned) * core_radius;
+        self.watch.add(b, support);
         if support {
             self.support_moved = self.support_moved.max(d.norm() + turned);
         } else {
@@ -285,6 +336,7 @@ impl MotionBounds {
             reach_most: a.reach_most.max(b.reach_most),
             slack_excess: a.slack_excess.max(b.slack_excess),
             support_moved: a.support_moved.max(b.support_moved),
+            watch: StepWatch::merge(a.watch, b.watch),
         }
     }
 
