@@ -89,6 +89,7 @@ struct PackingSummary {
 fn drive_with_bar(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
+    names: &[&str],
     plan: &RunPlan,
     out_dir: &Path,
     quiet: bool,
@@ -159,7 +160,7 @@ fn drive_with_bar(
     // Without a terminal (a batch job's log) the bar is invisible: a line a minute instead.
     let log_lines = !quiet && !std::io::stderr().is_terminal();
     let mut next_line = 60.0;
-    let on_sample = |sim: &mut Simulation, p: &Progress| {
+    let on_sample = |sim: &mut Simulation, observers: &[Box<dyn Observer>], p: &Progress| {
         let b = sim.budget();
         worst = worst.max((b.total() - start_total).abs());
         drop = drop
@@ -172,6 +173,11 @@ fn drive_with_bar(
             energy_drop: drop,
             ..record
         });
+        snap.observers = names
+            .iter()
+            .zip(observers)
+            .filter_map(|(name, o)| Some((name.to_string(), o.save()?)))
+            .collect();
         if let (Some(next), Some(every)) = (next_checkpoint, checkpoint_every) {
             if sim.time() >= next - 0.5 * sim.settings().dt {
                 checkpoint::write(&out_dir.join("checkpoint.json"), &snap)
@@ -385,7 +391,7 @@ fn run_in(
             Some(r) if own_folder => {
                 for (o, def) in built.observers.iter_mut().zip(&s.observers) {
                     if !o
-                        .resume(&built.sim, out_dir, &r)
+                        .resume(&built.sim, out_dir, &r, snap.observers.get(&def.name))
                         .map_err(|e| e.to_string())?
                     {
                         return Err(format!(
@@ -429,6 +435,7 @@ fn run_in(
             let (stats, _, _, _) = drive_with_bar(
                 &mut prep.sim,
                 &mut [],
+                &[],
                 &prep.plan,
                 out_dir,
                 opts.quiet,
@@ -490,6 +497,7 @@ fn run_in(
     let (stats, worst, drop, watchdog_s) = drive_with_bar(
         &mut built.sim,
         &mut built.observers,
+        &s.observers.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(),
         &built.plan,
         out_dir,
         opts.quiet,

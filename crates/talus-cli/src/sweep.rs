@@ -438,7 +438,7 @@ fn prepare(text: &str, name: &str, out: &Path, threads: usize) -> Result<(), Str
     let mut prep = loaded.build_preparation().map_err(|e| e.to_string())?;
     prep.sim.set_threads(threads).map_err(|e| e.to_string())?;
     let dir = out.parent().unwrap_or(Path::new("."));
-    let stats = talus_core::driver::run(&mut prep.sim, &mut [], &prep.plan, dir, |_, _| Ok(()))
+    let stats = talus_core::driver::run(&mut prep.sim, &mut [], &prep.plan, dir, |_, _, _| Ok(()))
         .map_err(|e| e.to_string())?;
     talus_scenario::checkpoint::write(out, &prep.sim.snapshot())?;
     // The packing's fabric, in the frame of the slope it lies on, so that pours can be compared.

@@ -43,13 +43,14 @@ pub struct Progress {
 }
 
 /// Runs `sim` as `plan` says: observers start, sample at every output time, finish at the end.
-/// `on_sample` is called after each sample (progress bars, checkpoints: it may take snapshots).
+/// `on_sample` is called after each sample with the observers (progress bars, checkpoints: it
+/// may take snapshots, with what the observers save).
 pub fn run(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     out_dir: &Path,
-    on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+    on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     for o in observers.iter_mut() {
         o.start(sim, out_dir).map_err(out)?;
@@ -66,7 +67,7 @@ pub fn run_started(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
-    on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+    on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     run_checked(sim, observers, plan, |_| Ok(()), on_sample)
 }
@@ -78,7 +79,7 @@ pub fn run_checked(
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     mut check: impl FnMut(&mut Simulation) -> Result<(), SimulationError>,
-    mut on_sample: impl FnMut(&mut Simulation, &Progress) -> Result<(), SimulationError>,
+    mut on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     let dt = sim.settings().dt;
     let start_step = sim.steps();
@@ -102,7 +103,7 @@ pub fn run_checked(
             steps: done,
             wall_s: t0.elapsed().as_secs_f64(),
         };
-        on_sample(sim, &progress)?;
+        on_sample(sim, observers, &progress)?;
         if let Some((threshold, min_time)) = plan.rest_threshold {
             if sim.time() >= min_time && sim.budget().kinetic_total() < threshold {
                 at_rest = true;

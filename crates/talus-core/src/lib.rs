@@ -48,6 +48,8 @@ pub use talus_geometry::{Real, Rotation, Vector};
 pub use hecs;
 /// Re-exported so that plugin crates register with the same `inventory` as the core.
 pub use inventory;
+/// Re-exported for what observers keep in checkpoints ([`Observer::save`]).
+pub use serde_json;
 
 /// Reads every plugin registry (contact laws, observers, contact-model parts) and refuses
 /// duplicate names: what the

@@ -3,7 +3,9 @@
 //! The run calls, in this order and at these points only: [`Observer::start`] once before the
 //! first step; [`Observer::after_step`] after every step (only for observers whose
 //! [`Observer::every_step`] is true, since it costs a call per step); [`Observer::sample`] at
-//! every output time, after the ECS world was synchronised; [`Observer::finish`] once at the end.
+//! every output time, after the ECS world was synchronised; [`Observer::save`] when a checkpoint
+//! is taken; [`Observer::finish`] once at the end. A run resumed into its own folder calls
+//! [`Observer::resume`] instead of [`Observer::start`].
 
 use crate::params::{ParamSpec, Params};
 use crate::simulation::Simulation;
@@ -18,16 +20,26 @@ pub trait Observer: Send {
     fn start(&mut self, _sim: &Simulation, _out_dir: &Path) -> std::io::Result<()> {
         Ok(())
     }
+    /// What this observer needs to go on from the current time as the uninterrupted run would,
+    /// kept in every checkpoint of a run under the observer's name (on a synchronised world,
+    /// after [`Observer::sample`]). Keep it small: counters, sums, a
+    /// [`crate::output::FileMark`] of each growing file, never the outputs themselves. `None`
+    /// (the default): nothing to keep.
+    fn save(&self) -> Option<serde_json::Value> {
+        None
+    }
     /// Called instead of [`Observer::start`] when a run resumes from a checkpoint into the
     /// folder of the run that wrote it: keep the outputs up to the current time (dropping what
     /// the interrupted run wrote after it), and append from there as the uninterrupted run
-    /// would. `run` is where that run started. `Ok(false)`: this observer cannot (the resume is
-    /// refused before the first step).
+    /// would. `run` is where that run started; `saved` is what [`Observer::save`] returned when
+    /// the checkpoint was taken (`None` if it returned nothing or the checkpoint predates it).
+    /// `Ok(false)`: this observer cannot (the resume is refused before the first step).
     fn resume(
         &mut self,
         _sim: &Simulation,
         _out_dir: &Path,
         _run: &crate::snapshot::RunRecord,
+        _saved: Option<&serde_json::Value>,
     ) -> std::io::Result<bool> {
         Ok(false)
     }

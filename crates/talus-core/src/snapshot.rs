@@ -120,6 +120,10 @@ pub struct Snapshot {
     /// in prepared packings and in files from other tools.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub run: Option<RunRecord>,
+    /// What each observer of the run keeps to resume its outputs ([`crate::Observer::save`]),
+    /// by the observer's name in the scenario.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub observers: std::collections::BTreeMap<String, serde_json::Value>,
 }
 
 /// The start of the run a checkpoint was taken in: what a resume needs to continue its outputs
@@ -243,6 +247,7 @@ impl Simulation {
             contacts,
             ledger: self.ledger().clone(),
             run: None,
+            observers: Default::default(),
         }
     }
 

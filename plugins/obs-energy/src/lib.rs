@@ -99,6 +99,7 @@ impl Observer for EnergyObserver {
         sim: &Simulation,
         out_dir: &Path,
         run: &talus_core::snapshot::RunRecord,
+        _saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
         let path = out_dir.join("energy.csv");
         let Ok(text) = std::fs::read_to_string(&path) else {
