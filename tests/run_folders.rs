@@ -1,5 +1,6 @@
 //! Run folders that cannot be mixed up: a run killed with SIGKILL and resumed from its last
-//! checkpoint into its own folder ends with the outputs of the uninterrupted run, row for row;
+//! checkpoint into its own folder ends with the outputs of the uninterrupted run, row for row,
+//! for every observer that resumes (energy, front, slices, impacts, body dissipation, frames);
 //! a second run into a folder in use is refused with the holder's process id.
 
 mod common;
@@ -13,16 +14,43 @@ fn dir(tag: &str) -> PathBuf {
     d
 }
 
-/// heap-50 with a checkpoint every 0.05 s of its 0.4 s.
+/// Observers that resume (every one but the VTK writers), each with outputs that grow.
+const OBSERVERS: &str = r#"observers: [(name: "energy"), (name: "front", params: (min_bricks: 5)),
+    (name: "slices", params: (x_min: -0.3, x_max: 0.3, width: 0.05)), (name: "impacts"),
+    (name: "body-dissipation", params: (interval: 0.02)), (name: "frames", params: (interval: 0.02))],"#;
+
+/// The files they write.
+const FILES: &[&str] = &[
+    "energy.csv",
+    "final.json",
+    "front.csv",
+    "slices.csv",
+    "impacts.csv",
+    "body-dissipation.csv",
+    "frames/index.csv",
+    "frames/shapes.json",
+];
+
+/// heap-50 with a checkpoint every 0.05 s of its 0.4 s, and every observer that resumes.
 fn scenario() -> PathBuf {
     let text = std::fs::read_to_string(common::scenario_path("heap-50.ron")).unwrap();
     let path = std::env::temp_dir().join(format!("talus-folders-{}.ron", std::process::id()));
-    std::fs::write(
-        &path,
-        text.replacen("dt: 1e-5,", "dt: 1e-5, checkpoint_interval: 0.05,", 1),
-    )
-    .unwrap();
+    let text = text
+        .replacen("dt: 1e-5,", "dt: 1e-5, checkpoint_interval: 0.05,", 1)
+        .replacen(r#"observers: [(name: "energy")],"#, OBSERVERS, 1);
+    assert!(text.contains("frames"), "heap-50's observers line changed");
+    std::fs::write(&path, text).unwrap();
     path
+}
+
+/// The names of the frame files of a run, sorted.
+fn frame_files(run: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(run.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
 }
 
 use common::talus;
@@ -72,6 +100,22 @@ fn a_killed_run_resumed_into_its_folder_ends_with_the_uninterrupted_outputs() {
         "the run ended before it was killed: nothing was tested"
     );
 
+    // The killed run wrote past its checkpoint: the resume must drop those rows.
+    let at = talus_scenario::checkpoint::read(&checkpoint).unwrap().time;
+    let front = std::fs::read_to_string(killed.join("front.csv")).unwrap();
+    let last: f64 = front
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        last > at,
+        "front.csv ends at {last} s, the checkpoint is at {at} s"
+    );
     let (code, err) = run(
         &scenario,
         &killed,
@@ -83,9 +127,20 @@ fn a_killed_run_resumed_into_its_folder_ends_with_the_uninterrupted_outputs() {
         "the stale lock is reported: {err}"
     );
     assert!(err.contains("resuming"), "{err}");
-    for file in ["energy.csv", "final.json"] {
-        let a = std::fs::read_to_string(straight.join(file)).unwrap();
-        let b = std::fs::read_to_string(killed.join(file)).unwrap();
+    let frames = frame_files(&straight);
+    assert!(
+        frames.len() > 20,
+        "frames every 0.02 s of 0.4 s: {frames:?}"
+    );
+    assert_eq!(frames, frame_files(&killed), "the same frame files");
+    let frames = frames.iter().map(|f| format!("frames/{f}"));
+    for file in FILES.iter().map(|f| f.to_string()).chain(frames) {
+        let a = std::fs::read_to_string(straight.join(&file)).unwrap();
+        let b = std::fs::read_to_string(killed.join(&file)).unwrap();
+        assert!(
+            a.lines().count() > 1 || file.ends_with(".json"),
+            "{file} holds rows"
+        );
         assert_eq!(a.lines().count(), b.lines().count(), "{file}: rows");
         for (k, (x, y)) in a.lines().zip(b.lines()).enumerate() {
             assert_eq!(x, y, "{file}: row {k} differs");

@@ -4,9 +4,11 @@
 //! written to the last bit). Rule: each step's dissipation of a sub-contact goes half to each of
 //! its bodies, all of it to the free body when the other is a support; summed over the bodies
 //! it is the ledger's total, the energy left in the contacts of a removed support included.
+use serde::Deserialize;
 use std::{fmt::Write, path::Path, path::PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
-use talus_core::{output::write_atomic, params::*, Real, Simulation};
+use talus_core::output::{write_atomic, FileMark};
+use talus_core::{params::*, Real, Simulation};
 
 /// The observer: `[normal, friction]` dissipation (J) of each body, indexed by its `BodyId`.
 #[derive(Default)]
@@ -19,7 +21,48 @@ pub struct BodyDissipation {
     written_at: Option<Real>,
 }
 
+/// What a checkpoint keeps of the observer: how far the file had got, the next writing time
+/// (s), the last one, and every body's energies so far (J).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    csv: FileMark,
+    next: Real,
+    written_at: Option<Real>,
+    per_body: Vec<[Real; 2]>,
+}
+
 impl Observer for BodyDissipation {
+    fn save(&self) -> Option<talus_core::serde_json::Value> {
+        let saved = Saved {
+            csv: FileMark::of(&self.csv),
+            next: self.next,
+            written_at: self.written_at,
+            per_body: self.per_body.clone(),
+        };
+        talus_core::serde_json::to_value(saved).ok()
+    }
+
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        out_dir: &Path,
+        _run: &talus_core::snapshot::RunRecord,
+        saved: Option<&talus_core::serde_json::Value>,
+    ) -> std::io::Result<bool> {
+        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+            return Ok(false);
+        };
+        let path = out_dir.join("body-dissipation.csv");
+        let Some(csv) = saved.csv.prefix_of(&path) else {
+            return Ok(false);
+        };
+        (self.csv, self.next, self.written_at) = (csv, saved.next, saved.written_at);
+        self.per_body = saved.per_body;
+        self.path = path;
+        write_atomic(&self.path, self.csv.as_bytes())?;
+        Ok(true)
+    }
+
     fn start(&mut self, sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         (self.path, self.next) = (
             out_dir.join("body-dissipation.csv"),

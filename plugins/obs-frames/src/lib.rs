@@ -418,7 +418,56 @@ impl FramesObserver {
     }
 }
 
+/// What a checkpoint keeps of the observer: the index so far (a line per frame: small), the
+/// next frame due and the last one written (its file name and time in s).
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    index: String,
+    next_k: u64,
+    last_name: Option<String>,
+    last_time: Option<Real>,
+}
+
 impl Observer for FramesObserver {
+    fn save(&self) -> Option<serde_json::Value> {
+        let saved = Saved {
+            index: self.index.clone(),
+            next_k: self.next_k,
+            last_name: self.last_name.clone(),
+            last_time: self.last_time,
+        };
+        serde_json::to_value(saved).ok()
+    }
+
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        out_dir: &Path,
+        _run: &talus_core::snapshot::RunRecord,
+        saved: Option<&serde_json::Value>,
+    ) -> std::io::Result<bool> {
+        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+            return Ok(false);
+        };
+        let dir = out_dir.join(FRAMES_DIR);
+        let on_disk = std::fs::read_to_string(dir.join(INDEX_FILE)).unwrap_or_default();
+        if !dir.join(SHAPES_FILE).exists() || !on_disk.starts_with(&saved.index) {
+            return Ok(false); // not this run's frames, or fewer than the checkpoint knew
+        }
+        // Frames the interrupted run wrote after the checkpoint go: the resumed run writes the
+        // same ones again, and a last frame written at a kill would otherwise stay.
+        for line in on_disk[saved.index.len()..].lines() {
+            if let Some((_, name)) = line.split_once(',') {
+                let _ = std::fs::remove_file(dir.join(name));
+            }
+        }
+        write_atomic(&dir.join(INDEX_FILE), saved.index.as_bytes())?;
+        (self.index, self.next_k) = (saved.index, saved.next_k);
+        (self.last_name, self.last_time) = (saved.last_name, saved.last_time);
+        self.dir = Some(dir);
+        Ok(true)
+    }
+
     fn start(&mut self, sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         let dir = out_dir.join(FRAMES_DIR);
         std::fs::create_dir_all(&dir)?;

@@ -13,12 +13,14 @@
 //! (m/s), NaN on the first row.
 //!
 //! Writes `front.csv` in the run folder at every output time, atomically:
-//! `time_s,x_front_m,v_front_m_per_s`.
+//! `time_s,x_front_m,v_front_m_per_s`. A resumed run keeps the rows up to its checkpoint and
+//! goes on from the exact last front (kept in the checkpoint, not read back from 6 decimals).
 
+use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
-use talus_core::output::write_atomic;
+use talus_core::output::{write_atomic, FileMark};
 use talus_core::params::{Domain, ParamSpec};
 use talus_core::{Inertia, Pose, Real, Simulation};
 
@@ -150,7 +152,47 @@ impl FrontObserver {
     }
 }
 
+/// What a checkpoint keeps of the observer: how far `front.csv` had got and the last front
+/// (time in s, position in m; `None` where no front was found).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    csv: FileMark,
+    last: Option<(Real, Option<Real>)>,
+}
+
 impl Observer for FrontObserver {
+    fn save(&self) -> Option<talus_core::serde_json::Value> {
+        let last = self
+            .last
+            .map(|(t, x)| (t, Some(x).filter(|x| x.is_finite())));
+        let saved = Saved {
+            csv: FileMark::of(&self.csv),
+            last,
+        };
+        talus_core::serde_json::to_value(saved).ok()
+    }
+
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        out_dir: &Path,
+        _run: &talus_core::snapshot::RunRecord,
+        saved: Option<&talus_core::serde_json::Value>,
+    ) -> std::io::Result<bool> {
+        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+            return Ok(false);
+        };
+        let path = out_dir.join(FILE);
+        let Some(csv) = saved.csv.prefix_of(&path) else {
+            return Ok(false);
+        };
+        self.csv = csv;
+        self.last = saved.last.map(|(t, x)| (t, x.unwrap_or(Real::NAN)));
+        self.path = Some(path);
+        self.flush()?;
+        Ok(true)
+    }
+
     fn start(&mut self, sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         self.path = Some(out_dir.join(FILE));
         self.row(sim);

@@ -19,13 +19,15 @@
 //! body) in the run folder, rewritten atomically at every output time and at the end. Events
 //! whose energy is below `min_energy` (J) are not logged (their energy is counted in
 //! [`ImpactsObserver::dropped_dissipation`]), to keep the log of a long rest short; with the
-//! default 0 every event is logged.
+//! default 0 every event is logged. A resumed run keeps the rows up to its checkpoint and the
+//! pairs' pending sums saved in it, and logs on as the uninterrupted run.
 
+use serde::Deserialize;
 use std::collections::HashMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
-use talus_core::output::write_atomic;
+use talus_core::output::{write_atomic, FileMark};
 use talus_core::params::{Domain, ParamSpec};
 use talus_core::{BodyId, Real, Simulation};
 
@@ -105,7 +107,58 @@ impl ImpactsObserver {
     }
 }
 
+/// What a checkpoint keeps of the observer: how far `impacts.csv` had got, the counters, and
+/// the pending sums (J) of the pairs that hold any, ordered by pair.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    csv: FileMark,
+    events: u64,
+    logged: Real,
+    dropped: Real,
+    pending: Vec<(u32, u32, Real, Real)>,
+}
+
 impl Observer for ImpactsObserver {
+    fn save(&self) -> Option<talus_core::serde_json::Value> {
+        let mut pending: Vec<_> = (self.pending.iter())
+            .filter(|(_, p)| **p != Pending::default())
+            .map(|((a, b), p)| (a.0, b.0, p.normal, p.friction))
+            .collect();
+        pending.sort_by_key(|p| (p.0, p.1));
+        let saved = Saved {
+            csv: FileMark::of(&self.csv),
+            events: self.events,
+            logged: self.logged,
+            dropped: self.dropped,
+            pending,
+        };
+        talus_core::serde_json::to_value(saved).ok()
+    }
+
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        out_dir: &Path,
+        _run: &talus_core::snapshot::RunRecord,
+        saved: Option<&talus_core::serde_json::Value>,
+    ) -> std::io::Result<bool> {
+        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+            return Ok(false);
+        };
+        let path = out_dir.join("impacts.csv");
+        let Some(csv) = saved.csv.prefix_of(&path) else {
+            return Ok(false);
+        };
+        self.csv = csv;
+        (self.events, self.logged, self.dropped) = (saved.events, saved.logged, saved.dropped);
+        self.pending = (saved.pending.into_iter())
+            .map(|(a, b, normal, friction)| ((BodyId(a), BodyId(b)), Pending { normal, friction }))
+            .collect();
+        self.path = Some(path);
+        self.flush()?;
+        Ok(true)
+    }
+
     fn start(&mut self, _sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         self.path = Some(out_dir.join("impacts.csv"));
         self.flush()

@@ -18,6 +18,7 @@
 //! `x_min_m,x_max_m,brick_support_friction_J,brick_brick_friction_J,brick_brick_normal_J,
 //! brick_support_normal_J`; the first row is `-inf,<x_min>,...`, the last `<x_max>,inf,...`.
 
+use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
@@ -267,7 +268,47 @@ impl SlicesObserver {
     }
 }
 
+/// What a checkpoint keeps of the observer: the energies booked so far (J), by slice and kind,
+/// and below and above the slices.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    bins: Vec<[Real; 4]>,
+    below: [Real; 4],
+    above: [Real; 4],
+}
+
 impl Observer for SlicesObserver {
+    fn save(&self) -> Option<talus_core::serde_json::Value> {
+        let t = &self.table;
+        let saved = Saved {
+            bins: t.bins.clone(),
+            below: t.below,
+            above: t.above,
+        };
+        talus_core::serde_json::to_value(saved).ok()
+    }
+
+    fn resume(
+        &mut self,
+        _sim: &Simulation,
+        out_dir: &Path,
+        _run: &talus_core::snapshot::RunRecord,
+        saved: Option<&talus_core::serde_json::Value>,
+    ) -> std::io::Result<bool> {
+        // The table is rewritten whole at every sample: the saved energies are all it needs.
+        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+            return Ok(false);
+        };
+        if saved.bins.len() != self.table.bins.len() {
+            return Ok(false); // other slices than the scenario's
+        }
+        (self.table.bins, self.table.below, self.table.above) =
+            (saved.bins, saved.below, saved.above);
+        self.path = Some(out_dir.join(FILE));
+        self.flush()?;
+        Ok(true)
+    }
+
     fn start(&mut self, _sim: &Simulation, out_dir: &Path) -> std::io::Result<()> {
         self.path = Some(out_dir.join(FILE));
         self.flush()
