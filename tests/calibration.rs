@@ -131,6 +131,11 @@ fn shipped_impacts_give_table_1_back() {
     let contacts = std::fs::read_to_string(out.join("contacts.ron")).unwrap();
     let entries: Vec<&str> = contacts.lines().filter(|l| l.starts_with('(')).collect();
     assert_eq!(entries.len(), 2);
+    pastes_and_builds(&entries);
+}
+
+/// heap-50 with its `contacts` replaced by `entries` parses and builds.
+fn pastes_and_builds(entries: &[&str]) {
     let text = std::fs::read_to_string(common::scenario_path("heap-50.ron")).unwrap();
     let start = text.find("    contacts: [\n").unwrap() + "    contacts: [\n".len();
     let end = start + text[start..].find("    ],\n").unwrap();
@@ -346,4 +351,87 @@ fn time_shift_finds_zero_on_exact_data() {
     wrong.params.insert("en2".into(), 0.4);
     let (e2, _) = case_error(&case, &wrong, 0.002).unwrap();
     assert!(rms(e2) > 1e-3, "{}", rms(e2));
+}
+
+/// A composition no code was written for is calibrated from what its parts declare: a bilinear
+/// normal part with Mindlin's tangential part (`bilinear+mindlin`) fits kn, en2 and mu (the
+/// parts' search ranges) and holds Young's modulus, Poisson's ratio and the caps at the
+/// example values; on a noise-free impact made with that composition it finds the values back.
+#[test]
+fn a_composition_is_calibrated_from_its_parts_declarations() {
+    let out = temp_dir("composition");
+    let spec = std::fs::read_to_string(shipped("specs/support-1.ron")).unwrap();
+    let law = r#"law: "bilinear+mindlin",
+    params: (kn: 1e5, en2: 0.53, mu: 0.46, young: 1e9, poisson: 0.3, radius_max: 1e-3, h_max: 5e-4),"#;
+    let edited = spec
+        .replacen(
+            r#"law: "bilinear",
+    params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46),"#,
+            law,
+            1,
+        )
+        .replacen("noise: 0.0002,", "noise: 0.0,", 1);
+    assert!(edited.contains("bilinear+mindlin") && edited.contains("noise: 0.0,"));
+    let spec_path = out.join("spec.ron");
+    std::fs::write(&spec_path, edited).unwrap();
+    let stem = out.join("impact");
+    let (code, _, err) = talus(&[
+        "synth-impact",
+        spec_path.to_str().unwrap(),
+        "--out",
+        stem.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let result = out.join("fit");
+    let (code, _, err) = talus(&[
+        "calibrate",
+        stem.with_extension("ron").to_str().unwrap(),
+        "--law",
+        "bilinear+mindlin",
+        "--out",
+        result.to_str().unwrap(),
+        "--profile-points",
+        "0",
+        "--map-points",
+        "0",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(result.join("calibration.json")).unwrap())
+            .unwrap();
+    let pair = &report["pairs"][0];
+    let free: Vec<&str> = (pair["space"]["free"].as_array().unwrap().iter())
+        .map(|a| a["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(free, ["kn", "en2", "mu"], "the parts' search ranges");
+    assert_eq!(pair["space"]["fixed"]["young"], 1e9, "held at the example");
+    let got = |k: &str| pair["optimum"][k].as_f64().unwrap();
+    eprintln!(
+        "bilinear+mindlin: kn {:.4e}, en2 {:.4}, mu {:.4}, residual {} mm",
+        got("kn"),
+        got("en2"),
+        got("mu"),
+        pair["rms_mm"]
+    );
+    // Noise-free data: what is left is the search's convergence, a tenth of the tolerances of
+    // the recovery of Table 1 from noisy data (0.03); kn to 2 % (a decade is 1e4 .. 1e5 N/m).
+    assert!((got("en2") - 0.53).abs() <= 0.003, "en2 {}", got("en2"));
+    assert!((got("mu") - 0.46).abs() <= 0.003, "mu {}", got("mu"));
+    assert!((got("kn") / 1e5 - 1.0).abs() <= 0.02, "kn {}", got("kn"));
+    // Against the 0.35 mm of the noisy impacts' residual.
+    assert!(
+        pair["rms_mm"].as_f64().unwrap() < 0.05,
+        "a residual of noise-free data"
+    );
+    // The entry it writes pastes into a scenario and builds.
+    let contacts = std::fs::read_to_string(result.join("contacts.ron")).unwrap();
+    let entries: Vec<&str> = contacts.lines().filter(|l| l.starts_with('(')).collect();
+    assert!(
+        entries[0].contains(r#"law: "bilinear+mindlin""#),
+        "{contacts}"
+    );
+    // heap-50 needs a clay-clay law too: the same one.
+    let clay = entries[0].replace(r#""forex""#, r#""clay""#);
+    pastes_and_builds(&[entries[0], &clay]);
 }

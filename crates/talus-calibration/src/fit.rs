@@ -29,19 +29,6 @@ use talus_core::{Real, Vector};
 /// Default time window after contact over which trajectories are compared (s).
 pub const DEFAULT_WINDOW: Real = 0.04;
 
-/// Default search range of a parameter, by the name the paper's law gives it:
-/// `(low, high, logarithmic)`.
-pub fn default_range(name: &str) -> Option<(Real, Real, bool)> {
-    match name {
-        // N/m: the companion paper explored 1e4 to 1e6.
-        "kn" => Some((1e4, 1e6, true)),
-        "en2" => Some((0.02, 1.0, false)),
-        "kt_over_kn" => Some((0.05, 1.2, false)),
-        "mu" => Some((0.05, 1.5, false)),
-        _ => None,
-    }
-}
-
 /// One searched parameter and its range.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Axis {
@@ -92,7 +79,8 @@ impl Axis {
 /// How to calibrate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
-    /// Registered contact law (default `bilinear`).
+    /// Contact law: a registered one (default `bilinear`) or a composition of parts
+    /// `normal+tangential[+rolling]`.
     pub law: String,
     /// Window after the contact time over which trajectories are compared (s).
     pub window: Real,
@@ -327,11 +315,16 @@ pub struct Space {
 }
 
 impl Space {
-    /// The space of `options.law`: every declared parameter is searched over its range unless
-    /// fixed; a parameter with neither a default range nor a given one is an error.
+    /// The space of `options.law`: the parameters its parts declare a search range for
+    /// ([`talus_core::parts::PartInfo::search`]) are searched over it, those given a range
+    /// over that one; the others are held, at the given value, else at their default, else at
+    /// the part's example value. No law needs code of its own here.
     pub fn new(options: &Options) -> Result<Space, String> {
-        let params = talus_core::law::find_law(&options.law)?.params()?;
-        let names: Vec<&str> = params.iter().map(|p| p.name).collect();
+        let spec = talus_core::model::ModelSpec::named(&options.law)?;
+        let params = spec.params()?;
+        let search = spec.search()?;
+        let example = spec.example_params()?;
+        let names: Vec<&str> = params.iter().map(|(p, _)| p.name).collect();
         for n in options
             .fixed
             .keys()
@@ -348,8 +341,15 @@ impl Space {
         }
         let mut free = Vec::new();
         let mut fixed = BTreeMap::new();
-        for p in &params {
-            if let Some(&v) = options.fixed.get(p.name) {
+        for (p, _) in &params {
+            let declared = search.iter().find(|r| r.name == p.name);
+            let held = options.fixed.get(p.name).copied().or_else(|| {
+                let searched = declared.is_some() || options.ranges.contains_key(p.name);
+                (!searched)
+                    .then(|| p.default.or_else(|| example.get(p.name).copied()))
+                    .flatten()
+            });
+            if let Some(v) = held {
                 if !p.domain.contains(v) {
                     return Err(format!(
                         "fixed `{}` = {v} is outside its domain {}",
@@ -360,13 +360,13 @@ impl Space {
                 continue;
             }
             let given = options.ranges.get(p.name).copied();
-            let (low, high, log) = match (given, default_range(p.name)) {
-                (Some((lo, hi)), d) => (lo, hi, d.map_or(lo > 0.0 && hi / lo >= 100.0, |d| d.2)),
-                (None, Some(d)) => d,
+            let (low, high, log) = match (given, declared) {
+                (Some((lo, hi)), d) => (lo, hi, d.map_or(lo > 0.0 && hi / lo >= 100.0, |d| d.log)),
+                (None, Some(d)) => (d.low, d.high, d.log),
                 (None, None) => {
                     return Err(format!(
-                        "parameter `{}` ({}) of law `{}` has no default search range: give \
-                         --range {}=LOW:HIGH or --fix {}=VALUE",
+                        "parameter `{}` ({}) of law `{}` has no search range, default or \
+                         example value: give --range {}=LOW:HIGH or --fix {}=VALUE",
                         p.name, p.meaning, options.law, p.name, p.name
                     ))
                 }

@@ -390,6 +390,10 @@ pub mod tangential {
                     MU,
                 ],
                 example: &[("kt_over_kn", 0.42), ("mu", 0.46)],
+                search: &[
+                    crate::parts::SearchRange { name: "kt_over_kn", low: 0.05, high: 1.2, log: false },
+                    crate::parts::SearchRange { name: "mu", low: 0.05, high: 1.5, log: false },
+                ],
             },
             build: |p: &Params| {
                 Ok(Box::new(CoulombSpring { kt_over_kn: p.get("kt_over_kn"), mu: p.get("mu") }))

@@ -80,6 +80,52 @@ impl ModelSpec {
         Ok(out)
     }
 
+    /// The parts' default search ranges for calibration merged (a shared parameter takes the
+    /// first part's range).
+    pub fn search(&self) -> Result<Vec<crate::parts::SearchRange>, String> {
+        let mut out: Vec<crate::parts::SearchRange> = Vec::new();
+        for (_, info) in self.parts()? {
+            for r in info.search {
+                if !out.iter().any(|q| q.name == r.name) {
+                    out.push(*r);
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The model a name stands for: a registered law (`bilinear`), or parts joined by `+` in
+    /// slot order, normal, tangential, then an optional rolling part
+    /// (`hertz+mindlin+constant-torque`), as [`ModelSpec::name`] writes them. Unknown parts are
+    /// errors.
+    pub fn named(name: &str) -> Result<ModelSpec, String> {
+        if !name.contains('+') {
+            return Ok(crate::law::find_law(name)?.spec());
+        }
+        let parts: Vec<&str> = name.split('+').map(str::trim).collect();
+        let spec = match parts[..] {
+            [n, t] => ModelSpec {
+                normal: n.into(),
+                tangential: t.into(),
+                rolling: None,
+                twisting: None,
+            },
+            [n, t, r] => ModelSpec {
+                normal: n.into(),
+                tangential: t.into(),
+                rolling: Some(r.into()),
+                twisting: None,
+            },
+            _ => {
+                return Err(format!(
+                    "`{name}`: a composition is normal+tangential or normal+tangential+rolling"
+                ))
+            }
+        };
+        spec.parts()?;
+        Ok(spec)
+    }
+
     /// The parts' example parameters merged (a shared one takes the first part's value).
     pub fn example_params(&self) -> Result<BTreeMap<String, Real>, String> {
         let mut out = BTreeMap::new();
@@ -334,14 +380,14 @@ pub fn find_law(name: &str) -> Result<&'static ContactLawPlugin, String> {
         })
 }
 
-/// Builds the law `name` from raw parameter values: looks it up, splits and checks the values,
-/// builds its parts.
+/// Builds the law `name` (registered, or a composition `normal+tangential[+rolling]`, see
+/// [`ModelSpec::named`]) from raw parameter values: splits and checks the values, builds its
+/// parts.
 pub fn build_law(
     name: &str,
     given: &BTreeMap<String, Real>,
 ) -> Result<Box<dyn ContactLaw>, String> {
-    let plugin = find_law(name)?;
-    build_model(&plugin.spec(), given).map_err(|e| format!("law `{name}`: {e}"))
+    build_model(&ModelSpec::named(name)?, given).map_err(|e| format!("law `{name}`: {e}"))
 }
 
 /// Builds the model `spec` from raw parameter values.
@@ -406,6 +452,7 @@ mod tests {
                     default: None,
                 }],
                 example: &[("kn", 1e5)],
+                search: &[],
             },
             build: |p| Ok(Box::new(Spring(p.get("kn")))),
         }
@@ -425,6 +472,7 @@ mod tests {
                     default: None,
                 }],
                 example: &[],
+                search: &[],
             },
             build: |_| Ok(Box::new(Idle)),
         }
@@ -438,6 +486,7 @@ mod tests {
                 summary: "declares the friction coefficient too (unit tests of the model)",
                 params: &[MU],
                 example: &[],
+                search: &[],
             },
             build: |_| Ok(Box::new(Idle)),
         }

@@ -110,6 +110,23 @@ pub struct PartInfo {
     /// A representative parameter set for brick-like blocks (6 g, 31 x 15 x 8 mm) at dt = 1e-5
     /// s; parameters with a default may be left out.
     pub example: &'static [(&'static str, Real)],
+    /// The parameters fitted to impacts by `talus calibrate` unless told otherwise, each with
+    /// the range searched. The others (physical constants such as Young's modulus, numerical
+    /// caps) are held at their default, else at their example value.
+    pub search: &'static [SearchRange],
+}
+
+/// A parameter's default search range for calibration, in the parameter's unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchRange {
+    /// The parameter's name.
+    pub name: &'static str,
+    /// Lower end of the range.
+    pub low: Real,
+    /// Upper end of the range.
+    pub high: Real,
+    /// Searched on a logarithmic scale (a range of decades: stiffnesses).
+    pub log: bool,
 }
 
 /// A normal part as registered by a plugin.

@@ -143,6 +143,7 @@ inventory::submit! {
                       2011, model A), as a rigid-plastic element so that a body at rest stays",
             params: &[MU_R],
             example: &[("mu_r", 0.1)],
+            search: &[],
         },
         build: |p: &Params| Ok(Box::new(ConstantTorque { mu_r: p.get("mu_r") })),
     }
@@ -168,6 +169,7 @@ inventory::submit! {
             // A 6 g brick (smallest moment of inertia about 1.5e-7 kg m^2) at dt = 1e-5 s:
             // kr dt^2 / I = 7e-3, stable with any number of points.
             example: &[("kr", 0.1), ("mu_r", 0.1)],
+            search: &[],
         },
         build: |p: &Params| Ok(Box::new(ElasticPlastic { kr: p.get("kr"), mu_r: p.get("mu_r") })),
     }

@@ -364,10 +364,11 @@ pub struct ModelDef {
 impl ContactDef {
     /// The model this entry names, with the name it is reported under (the law's, or the parts
     /// joined by `+`); an error unless exactly one of `law` and `model` is given, or for an
-    /// unknown law.
+    /// unknown law or part. `law` may also name parts joined by `+` (`hertz+mindlin`), as
+    /// `talus calibrate` writes a composition.
     pub fn spec(&self) -> Result<(String, talus_core::model::ModelSpec), String> {
         match (&self.law, &self.model) {
-            (Some(l), None) => Ok((l.clone(), talus_core::law::find_law(l)?.spec())),
+            (Some(l), None) => Ok((l.clone(), talus_core::model::ModelSpec::named(l)?)),
             (None, Some(m)) => {
                 let spec = talus_core::model::ModelSpec {
                     normal: m.normal.clone(),

@@ -20,7 +20,7 @@
 
 use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
-use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo, SearchRange};
 use talus_core::Real;
 
 /// The bilinear normal part, SI units.
@@ -120,6 +120,10 @@ talus_core::inventory::submit! {
             summary: "Richefeu et al. (2012): incremental loading kn, unloading on the line en2 kn h",
             params: PARAMS,
             example: &[("kn", 1e5), ("en2", 0.53)],
+            search: &[
+                SearchRange { name: "kn", low: 1e4, high: 1e6, log: true },
+                SearchRange { name: "en2", low: 0.02, high: 1.0, log: false },
+            ],
         },
         build: |p| Ok(Box::new(Bilinear::from_params(p))),
     }

@@ -50,7 +50,7 @@ use talus_core::law::tangential::{self, TangentialStep, MU};
 use talus_core::law::{damping, ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
 use talus_core::parts::{
-    NormalPart, NormalPartPlugin, PartInfo, TangentialPart, TangentialPartPlugin,
+    NormalPart, NormalPartPlugin, PartInfo, SearchRange, TangentialPart, TangentialPartPlugin,
 };
 use talus_core::Real;
 
@@ -341,6 +341,8 @@ talus_core::inventory::submit! {
                 ("radius_max", 1e-3),
                 ("h_max", 5e-4),
             ],
+            // Young's modulus and Poisson's ratio are the material's, not fitted.
+            search: &[SearchRange { name: "e", low: 0.05, high: 1.0, log: false }],
         },
         build: |p| Ok(Box::new(Hertz::from_params(p)?)),
     }
@@ -361,6 +363,7 @@ talus_core::inventory::submit! {
                 ("radius_max", 1e-3),
                 ("h_max", 5e-4),
             ],
+            search: &[SearchRange { name: "mu", low: 0.05, high: 1.5, log: false }],
         },
         build: |p| Ok(Box::new(Mindlin { elastic: Elastic::from_params(p), mu: p.get("mu") })),
     }

@@ -36,7 +36,7 @@
 
 use talus_core::law::{damping, ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
-use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo, SearchRange};
 use talus_core::Real;
 
 /// The spring-dashpot normal part, SI units.
@@ -153,6 +153,10 @@ talus_core::inventory::submit! {
                       e), never attractive (Cundall and Strack 1979)",
             params: PARAMS,
             example: &[("kn", 1e5), ("e", 0.728)],
+            search: &[
+                SearchRange { name: "kn", low: 1e4, high: 1e6, log: true },
+                SearchRange { name: "e", low: 0.05, high: 1.0, log: false },
+            ],
         },
         build: |p| Ok(Box::new(SpringDashpot::from_params(p))),
     }

@@ -28,7 +28,7 @@
 
 use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
-use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo, SearchRange};
 use talus_core::Real;
 
 /// The Walton-Braun normal part, SI units.
@@ -125,6 +125,10 @@ talus_core::inventory::submit! {
                       the plastic overlap h0",
             params: PARAMS,
             example: &[("kn", 1e5), ("en2", 0.53)],
+            search: &[
+                SearchRange { name: "kn", low: 1e4, high: 1e6, log: true },
+                SearchRange { name: "en2", low: 0.02, high: 1.0, log: false },
+            ],
         },
         build: |p| Ok(Box::new(WaltonBraun::from_params(p))),
     }

@@ -22,7 +22,7 @@
 
 use talus_core::law::{ContactKinematics, ContactLawPlugin, ContactState, NormalStep};
 use talus_core::params::{Domain, ParamSpec, Params};
-use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo};
+use talus_core::parts::{NormalPart, NormalPartPlugin, PartInfo, SearchRange};
 use talus_core::Real;
 
 /// The linear-hysteretic normal part, SI units.
@@ -115,6 +115,10 @@ talus_core::inventory::submit! {
                       e, Walton-Braun linear form)",
             params: PARAMS,
             example: &[("kn", 1e5), ("e", 0.728)],
+            search: &[
+                SearchRange { name: "kn", low: 1e4, high: 1e6, log: true },
+                SearchRange { name: "e", low: 0.05, high: 1.0, log: false },
+            ],
         },
         build: |p| Ok(Box::new(LinearHysteretic::from_params(p))),
     }
