@@ -35,6 +35,7 @@ talus_core::inventory::submit! {
             summary: "a copy of the core's rolling part that kept its name",
             params: &[],
             example: &[],
+            search: &[],
         },
         build: |_| Err("never built: the registry refuses it first".into()),
     }
