@@ -7,7 +7,7 @@
 
 mod common;
 
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::path::Path;
 use talus_core::{BodyId, Inertia, Pose, ShapeRef, Simulation, Velocity};
 use talus_vtk::vtkio::model::{Attribute, DataSet, Extent, Piece};
@@ -196,22 +196,16 @@ fn run(legacy_ascii: u8, ext: (&str, &str)) -> u64 {
         .collect();
     assert_eq!(fields.entries(), want.as_slice());
     // And nothing else was written: the 8 frames and the supports.
-    let files: BTreeMap<String, ()> = std::fs::read_dir(dir.join("vtk"))
+    let files: BTreeSet<String> = std::fs::read_dir(dir.join("vtk"))
         .unwrap()
-        .map(|e| (e.unwrap().file_name().to_string_lossy().into_owned(), ()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(files.len(), 9, "{files:?}");
-    assert!(files.contains_key(&format!("supports.{}", ext.0)));
-    let last = std::fs::metadata(
-        dir.join(
-            &written
-                .last()
-                .map(|w| format!("vtk/bodies-{:09}.{}", w.1, ext.0))
-                .unwrap(),
-        ),
-    )
-    .unwrap()
-    .len();
+    assert!(files.contains(&format!("supports.{}", ext.0)));
+    let (_, steps, _) = written.last().copied().expect("frames written");
+    let last = std::fs::metadata(dir.join(format!("vtk/bodies-{steps:09}.{}", ext.0)))
+        .unwrap()
+        .len();
     let _ = std::fs::remove_dir_all(&dir);
     last
 }
