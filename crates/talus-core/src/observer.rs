@@ -59,6 +59,12 @@ pub trait Observer: Send {
     }
 }
 
+/// What [`Observer::save`] kept, read back as `T`: `None` if nothing was kept or it is not a
+/// `T` (a checkpoint of another version), and the observer then refuses the resume.
+pub fn read_saved<T: serde::de::DeserializeOwned>(saved: Option<&serde_json::Value>) -> Option<T> {
+    saved.and_then(|v| T::deserialize(v).ok())
+}
+
 /// An observer as registered by a plugin.
 pub struct ObserverPlugin {
     /// Name used in scenarios (`observers: [(name: "energy")]`).

@@ -4,7 +4,6 @@
 //! written to the last bit). Rule: each step's dissipation of a sub-contact goes half to each of
 //! its bodies, all of it to the free body when the other is a support; summed over the bodies
 //! it is the ledger's total, the energy left in the contacts of a removed support included.
-use serde::Deserialize;
 use std::{fmt::Write, path::Path, path::PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
 use talus_core::output::{write_atomic, FileMark};
@@ -49,7 +48,7 @@ impl Observer for BodyDissipation {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
             return Ok(false);
         };
         let path = out_dir.join("body-dissipation.csv");

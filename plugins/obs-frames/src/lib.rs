@@ -446,7 +446,7 @@ impl Observer for FramesObserver {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
             return Ok(false);
         };
         let dir = out_dir.join(FRAMES_DIR);

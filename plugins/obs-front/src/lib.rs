@@ -16,7 +16,6 @@
 //! `time_s,x_front_m,v_front_m_per_s`. A resumed run keeps the rows up to its checkpoint and
 //! goes on from the exact last front (kept in the checkpoint, not read back from 6 decimals).
 
-use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
@@ -179,7 +178,7 @@ impl Observer for FrontObserver {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
             return Ok(false);
         };
         let path = out_dir.join(FILE);

@@ -22,7 +22,6 @@
 //! default 0 every event is logged. A resumed run keeps the rows up to its checkpoint and the
 //! pairs' pending sums saved in it, and logs on as the uninterrupted run.
 
-use serde::Deserialize;
 use std::collections::HashMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -142,7 +141,7 @@ impl Observer for ImpactsObserver {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
             return Ok(false);
         };
         let path = out_dir.join("impacts.csv");

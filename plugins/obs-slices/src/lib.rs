@@ -18,7 +18,6 @@
 //! `x_min_m,x_max_m,brick_support_friction_J,brick_brick_friction_J,brick_brick_normal_J,
 //! brick_support_normal_J`; the first row is `-inf,<x_min>,...`, the last `<x_max>,inf,...`.
 
-use serde::Deserialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin, StepView};
@@ -296,7 +295,7 @@ impl Observer for SlicesObserver {
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
         // The table is rewritten whole at every sample: the saved energies are all it needs.
-        let Some(saved) = saved.and_then(|v| Saved::deserialize(v).ok()) else {
+        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
             return Ok(false);
         };
         if saved.bins.len() != self.table.bins.len() {
