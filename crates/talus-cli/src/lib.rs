@@ -5,9 +5,11 @@ pub mod bench;
 pub mod calibrate;
 pub mod compare;
 pub mod fabric;
-pub mod ronedit;
-pub mod ronpath;
 pub mod run;
 pub mod runlock;
 pub mod sweep;
 pub mod threads;
+
+/// The span-preserving RON editor and the field paths of `talus sweep` (`set`), kept in
+/// talus-scenario so that the Python package edits scenarios by the same paths.
+pub use talus_scenario::{ronedit, ronpath};

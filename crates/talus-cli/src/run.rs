@@ -242,24 +242,14 @@ fn trip(
     Err(SimulationError::Watchdog(format!("{t}{kept}")))
 }
 
+/// `talus run SCENARIO`: reads the scenario and runs it (see [`run_loaded`]); errors are printed.
 pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     let loaded = match talus_scenario::load(path) {
         Ok(l) => l,
         Err(e) => return fail(&e.to_string()),
     };
-    let out_dir: PathBuf = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
-    if let Err(e) = std::fs::create_dir_all(&out_dir) {
-        return fail(&format!("cannot create {}: {e}", out_dir.display()));
-    }
-    let _lock = match crate::runlock::RunLock::take(&out_dir) {
-        Ok(l) => l,
-        Err(e) => return fail(&e),
-    };
-    match run_in(&loaded, &out_dir, opts) {
-        Ok(()) => ExitCode::SUCCESS,
+    match run_loaded(&loaded, opts, Vec::new()) {
+        Ok(_) => ExitCode::SUCCESS,
         Err(f) => {
             eprintln!("error: {}", f.message);
             ExitCode::from(f.code)
@@ -267,10 +257,31 @@ pub fn run(path: &Path, opts: &RunOptions) -> ExitCode {
     }
 }
 
+/// `talus run` of a scenario already read (the Python package's `talus.run`), with `extra`
+/// observers beside the scenario's (they sample at its output times); returns the run folder.
+pub fn run_loaded(
+    loaded: &talus_scenario::Loaded,
+    opts: &RunOptions,
+    extra: Vec<Box<dyn Observer>>,
+) -> Result<PathBuf, Failure> {
+    let out_dir: PathBuf = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&loaded.scenario.name));
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let _lock = crate::runlock::RunLock::take(&out_dir)?;
+    run_in(loaded, &out_dir, opts, extra)?;
+    Ok(out_dir)
+}
+
 /// Why a run failed, with its exit code: 2 for bad input, 3 for a run the watchdog stopped.
-struct Failure {
-    message: String,
-    code: u8,
+#[derive(Clone, Debug)]
+pub struct Failure {
+    /// What went wrong, as `talus run` prints it after `error: `.
+    pub message: String,
+    /// The exit code of `talus run`.
+    pub code: u8,
 }
 
 impl From<String> for Failure {
@@ -297,9 +308,12 @@ fn run_in(
     loaded: &talus_scenario::Loaded,
     out_dir: &Path,
     opts: &RunOptions,
+    extra: Vec<Box<dyn Observer>>,
 ) -> Result<(), Failure> {
     let s = &loaded.scenario;
     let mut built = loaded.build().map_err(|e| e.to_string())?;
+    // After the scenario's own, so that a resume pairs those with their definitions.
+    built.observers.extend(extra);
     built
         .sim
         .set_threads(opts.threads)

@@ -8,7 +8,9 @@
 pub mod checkpoint;
 pub mod meshfile;
 pub mod rng;
+pub mod ronedit;
 pub mod ronkeys;
+pub mod ronpath;
 pub mod schema;
 pub mod validate;
 
