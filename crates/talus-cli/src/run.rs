@@ -511,7 +511,10 @@ fn run_in(
     let (stats, worst, drop, watchdog_s) = drive_with_bar(
         &mut built.sim,
         &mut built.observers,
-        &s.observers.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(),
+        &s.observers
+            .iter()
+            .map(|o| o.name.as_str())
+            .collect::<Vec<_>>(),
         &built.plan,
         out_dir,
         opts.quiet,

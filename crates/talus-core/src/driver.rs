@@ -50,7 +50,11 @@ pub fn run(
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     out_dir: &Path,
-    on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
+    on_sample: impl FnMut(
+        &mut Simulation,
+        &[Box<dyn Observer>],
+        &Progress,
+    ) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     for o in observers.iter_mut() {
         o.start(sim, out_dir).map_err(out)?;
@@ -67,7 +71,11 @@ pub fn run_started(
     sim: &mut Simulation,
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
-    on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
+    on_sample: impl FnMut(
+        &mut Simulation,
+        &[Box<dyn Observer>],
+        &Progress,
+    ) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     run_checked(sim, observers, plan, |_| Ok(()), on_sample)
 }
@@ -79,7 +87,11 @@ pub fn run_checked(
     observers: &mut [Box<dyn Observer>],
     plan: &RunPlan,
     mut check: impl FnMut(&mut Simulation) -> Result<(), SimulationError>,
-    mut on_sample: impl FnMut(&mut Simulation, &[Box<dyn Observer>], &Progress) -> Result<(), SimulationError>,
+    mut on_sample: impl FnMut(
+        &mut Simulation,
+        &[Box<dyn Observer>],
+        &Progress,
+    ) -> Result<(), SimulationError>,
 ) -> Result<RunStats, SimulationError> {
     let dt = sim.settings().dt;
     let start_step = sim.steps();
