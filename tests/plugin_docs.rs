@@ -50,8 +50,9 @@ fn every_plugin_is_registered_by_its_one_line_and_linked() {
     let doc = read(&root().join("docs/plugins.md"));
     assert!(doc.contains("talus-obs-myobs = { path = \"../obs-myobs\" }"));
     let manifest = read(&root().join("Cargo.toml"));
+    // Members by glob (the Python package, python/, is listed after them).
     assert!(
-        manifest.contains("members = [\"crates/*\", \"plugins/*\"]"),
+        manifest.contains("members = [\"crates/*\", \"plugins/*\""),
         "workspace members by glob"
     );
     let links = read(&root().join("plugins/talus-plugins/Cargo.toml"));
