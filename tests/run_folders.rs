@@ -1,6 +1,6 @@
 //! Run folders that cannot be mixed up: a run killed with SIGKILL and resumed from its last
 //! checkpoint into its own folder ends with the outputs of the uninterrupted run, row for row,
-//! for every observer that resumes (energy, front, slices, impacts, body dissipation, frames);
+//! for every observer (energy, front, slices, impacts, body dissipation, frames, VTK, fields);
 //! a second run into a folder in use is refused with the holder's process id.
 
 mod common;
@@ -14,10 +14,12 @@ fn dir(tag: &str) -> PathBuf {
     d
 }
 
-/// Observers that resume (every one but the VTK writers), each with outputs that grow.
+/// Every observer, each with outputs that grow.
 const OBSERVERS: &str = r#"observers: [(name: "energy"), (name: "front", params: (min_bricks: 5)),
     (name: "slices", params: (x_min: -0.3, x_max: 0.3, width: 0.05)), (name: "impacts"),
-    (name: "body-dissipation", params: (interval: 0.02)), (name: "frames", params: (interval: 0.02))],"#;
+    (name: "body-dissipation", params: (interval: 0.02)), (name: "frames", params: (interval: 0.02)),
+    (name: "vtk", params: (interval: 0.05)),
+    (name: "fields", params: (interval: 0.1, x_min: -0.15, x_max: 0.15, y_min: -0.02, y_max: 0.3, cell: 0.03, half_width: 0.1))],"#;
 
 /// The files they write.
 const FILES: &[&str] = &[
@@ -29,6 +31,8 @@ const FILES: &[&str] = &[
     "body-dissipation.csv",
     "frames/index.csv",
     "frames/shapes.json",
+    "bodies.pvd",
+    "fields/fields.pvd",
 ];
 
 /// heap-50 with a checkpoint every 0.05 s of its 0.4 s, and every observer that resumes.
@@ -43,9 +47,9 @@ fn scenario() -> PathBuf {
     path
 }
 
-/// The names of the frame files of a run, sorted.
-fn frame_files(run: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(run.join("frames"))
+/// The names of the files in a folder of a run, sorted.
+fn files_in(run: &Path, folder: &str) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(run.join(folder))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
@@ -123,13 +127,26 @@ fn a_killed_run_resumed_into_its_folder_ends_with_the_uninterrupted_outputs() {
         "the stale lock is reported: {err}"
     );
     assert!(err.contains("resuming"), "{err}");
-    let frames = frame_files(&straight);
+    let frames = files_in(&straight, "frames");
     assert!(
         frames.len() > 20,
         "frames every 0.02 s of 0.4 s: {frames:?}"
     );
-    assert_eq!(frames, frame_files(&killed), "the same frame files");
+    assert_eq!(frames, files_in(&killed, "frames"), "the same frame files");
     let frames = frames.iter().map(|f| format!("frames/{f}"));
+    // The VTK files (compressed) and the fields' maps, byte for byte.
+    for folder in ["vtk", "fields"] {
+        let names = files_in(&straight, folder);
+        assert!(names.len() > 4, "{folder}: {names:?}");
+        assert_eq!(names, files_in(&killed, folder), "the same {folder} files");
+        for f in names {
+            let (a, b) = (straight.join(folder).join(&f), killed.join(folder).join(&f));
+            assert!(
+                std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+                "{folder}/{f} differs"
+            );
+        }
+    }
     for file in FILES.iter().map(|f| f.to_string()).chain(frames) {
         let a = std::fs::read_to_string(straight.join(&file)).unwrap();
         let b = std::fs::read_to_string(killed.join(&file)).unwrap();

@@ -23,6 +23,15 @@ pub fn check_snapshot(snap: &Snapshot) -> Result<(), String> {
     if !(snap.dt > 0.0 && snap.dt.is_finite()) {
         return Err(format!("`dt` must be a positive time (s), got {}", snap.dt));
     }
+    if let Some((t, steps)) = snap.origin {
+        if !(t >= 0.0 && t <= snap.time && steps <= snap.steps) {
+            return Err(format!(
+                "`origin` ({t} s, step {steps}) must be a time >= 0 s and a step count no later \
+                 than the checkpoint's ({} s, step {})",
+                snap.time, snap.steps
+            ));
+        }
+    }
     let n = snap.materials.len();
     snap.ledger.check(n).map_err(|e| format!("ledger: {e}"))?;
     for (k, b) in snap.bodies.iter().enumerate() {

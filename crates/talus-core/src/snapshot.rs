@@ -106,6 +106,11 @@ pub struct Snapshot {
     pub steps: u64,
     /// Time step (s) of the run that wrote it.
     pub dt: Real,
+    /// Time (s) and step count from which that run counted its time (`time = origin.0 +
+    /// (steps - origin.1) dt`): a restart at the same dt counts from there, so that its times
+    /// are the uninterrupted run's to the last bit. Absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<(Real, u64)>,
     /// Material names; bodies refer to them by index.
     pub materials: Vec<String>,
     /// Shapes; bodies refer to them by index.
@@ -241,6 +246,7 @@ impl Simulation {
             time: self.time(),
             steps: self.steps(),
             dt: self.settings().dt,
+            origin: Some((self.solver().time_origin, self.solver().step_origin)),
             materials: self.materials().to_vec(),
             shapes,
             bodies,
@@ -371,8 +377,7 @@ impl Simulation {
                 (c.i, c.j, cand, v3(&c.point), c.state)
             })
             .collect();
-        self.solver_mut()
-            .restore(snap.time, snap.steps, snap.ledger.clone(), records);
+        self.solver_mut().restore(snap, records);
         Ok(())
     }
 }

@@ -88,6 +88,25 @@ impl Series {
         }
     }
 
+    /// The series of a resumed run: the `.pvd` at `path` cut to its first `frames` entries
+    /// (what the interrupted run had listed at its checkpoint), the files of the later entries
+    /// removed and the `.pvd` rewritten; `None` if it is missing, unreadable or lists fewer
+    /// (not that run's series).
+    pub fn resume(path: &Path, frames: usize) -> std::io::Result<Option<Series>> {
+        let Ok(mut series) = Series::read(path) else {
+            return Ok(None);
+        };
+        if series.entries.len() < frames {
+            return Ok(None);
+        }
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for (_, file) in series.entries.drain(frames..) {
+            let _ = std::fs::remove_file(dir.join(file));
+        }
+        series.write(path)?;
+        Ok(Some(series))
+    }
+
     /// Writes the collection to `path` (atomically: a reader never sees a torn list).
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         write_atomic(path, self.pvd_text().as_bytes())

@@ -148,8 +148,8 @@ pub(crate) struct Solver {
     times: PhaseTimes,
     /// Time (s) and step count from which `time` is counted: `time = time_origin + (steps -
     /// step_origin) dt` (a restart may change dt).
-    time_origin: Real,
-    step_origin: u64,
+    pub(crate) time_origin: Real,
+    pub(crate) step_origin: u64,
     /// Earliest removal time of a support still in the world (s).
     next_removal: Option<Real>,
     /// The thread pool every parallel loop of the solver runs in, started at the first step
@@ -311,18 +311,20 @@ impl Solver {
     }
 
     /// Sets the clock (s, steps) and the ledger to a checkpoint's and injects its sub-contacts
-    /// `(i, j, candidate, point, history)`, after its bodies were laid out.
+    /// `(i, j, candidate, point, history)`, after its bodies were laid out. The time counts on
+    /// from the checkpoint's origin when the step is the same, else from the checkpoint.
     pub(crate) fn restore(
         &mut self,
-        time: Real,
-        steps: u64,
-        ledger: EnergyLedger,
+        snap: &crate::snapshot::Snapshot,
         records: Vec<(u32, u32, Candidate, Vector, ContactState)>,
     ) {
-        self.time = time;
-        self.steps = steps;
-        (self.time_origin, self.step_origin) = (time, steps);
-        self.ledger = ledger;
+        self.time = snap.time;
+        self.steps = snap.steps;
+        (self.time_origin, self.step_origin) = match snap.origin {
+            Some((t, n)) if snap.dt == self.settings.dt && n <= snap.steps => (t, n),
+            _ => (snap.time, snap.steps),
+        };
+        self.ledger = snap.ledger.clone();
         // What clearing the old bodies dropped belongs to the old run.
         self.table.dropped.clear();
         self.dropped.clear();
