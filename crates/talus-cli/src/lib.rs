@@ -11,3 +11,4 @@ pub mod run;
 pub mod runlock;
 pub mod sweep;
 pub mod threads;
+pub mod view;

@@ -76,6 +76,9 @@ enum Command {
         /// Run folder (as written by `talus run`, with the frames observer at least).
         run_dir: PathBuf,
     },
+    /// Write the run's replay page (3D, in a browser; docs/viewer.md): view.html in the run
+    /// folder, self-contained; `--serve` also serves it on localhost.
+    View(talus::view::ViewArgs),
     /// Time steps of a prepared pour of bricks flowing on a 45 deg board; prints one JSON object.
     Bench {
         /// Number of bricks.
@@ -202,6 +205,7 @@ fn main() -> ExitCode {
         Command::Fabric(args) => talus::fabric::run(&args),
         Command::SynthImpact(args) => talus::calibrate::synth_impact(&args),
         Command::Report { run_dir } => report(&run_dir),
+        Command::View(args) => talus::view::run(&args),
     }
 }
 

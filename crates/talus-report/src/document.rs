@@ -19,6 +19,8 @@ pub enum Block {
     Image(String, String),
     /// Text included as it is: Markdown in the `.md`, preformatted in the `.html`.
     Verbatim(String),
+    /// A link to a file (relative to the run folder) with its text.
+    Link(String, String),
 }
 
 /// Markdown text of `blocks`.
@@ -60,6 +62,9 @@ pub fn markdown(blocks: &[Block]) -> String {
             }
             Block::Verbatim(text) => {
                 let _ = writeln!(s, "{}\n", text.trim_end());
+            }
+            Block::Link(href, text) => {
+                let _ = writeln!(s, "[{text}]({href})\n");
             }
         }
     }
@@ -144,6 +149,14 @@ pub fn html(title: &str, blocks: &[Block], dir: &Path) -> Result<String, String>
             Block::Verbatim(text) => {
                 let _ = writeln!(s, "<pre>{}</pre>", escape(text.trim_end()));
             }
+            Block::Link(href, text) => {
+                let _ = writeln!(
+                    s,
+                    "<p><a href=\"{}\">{}</a></p>",
+                    escape(href),
+                    escape(text)
+                );
+            }
         }
     }
     s.push_str("</body>\n</html>\n");
@@ -152,24 +165,8 @@ pub fn html(title: &str, blocks: &[Block], dir: &Path) -> Result<String, String>
 
 /// Standard base64 (RFC 4648, with `=` padding) of `bytes`.
 pub fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for k in 0..4 {
-            if k <= chunk.len() {
-                s.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
+    use base64::Engine as _;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
 #[cfg(test)]

@@ -709,6 +709,27 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
         doc.push(Block::Image(name.clone(), caption.clone()));
     }
 
+    // The 3D replay (crate talus-view), written beside the report when this talus has the
+    // viewer's script.
+    doc.push(Block::Heading(2, "Replay in 3D".into()));
+    let replay = run_dir.join(talus_view::PAGE_FILE);
+    match talus_view::write(run_dir, &replay) {
+        Ok(p) => {
+            files.push(replay);
+            doc.push(Block::Link(
+                talus_view::PAGE_FILE.into(),
+                format!(
+                    "Replay of the run in 3D ({} bricks, {} frames, {:.1} MB; self-contained, \
+                     opens in a browser without network; docs/viewer.md)",
+                    p.bricks,
+                    p.frames,
+                    p.html.len() as f64 / 1e6
+                ),
+            ));
+        }
+        Err(e) => doc.push(Block::Para(format!("No 3D replay page: {e}."))),
+    }
+
     // Assumptions.
     doc.push(Block::Heading(2, "Assumptions".into()));
     match std::fs::read_to_string(run_dir.join("assumptions.md")) {
