@@ -226,5 +226,6 @@ window.talusView = {
   setTime: (t) => { ui.setSlider(t); setTime(t); renderer.render(scene, camera); },
   positions: () => Array.from(state.positions),
   drawn: () => meshes.reduce((s, m) => s + m.count, 0),
+  dissipation: (f) => (dissipation ? Array.from(dissipation.subarray(f * N, (f + 1) * N)) : null),
   ready: true,
 };

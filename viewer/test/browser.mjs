@@ -174,6 +174,13 @@ try {
     await page.waitForTimeout(300);
     const f = changed(a, stats(await page.screenshot()).data);
     check('colour by dissipated energy recolours the bricks', f > 0.001, `${(100 * f).toFixed(2)} % of pixels changed`);
+    // The observer gives each contact's dissipation to its bricks: over the bricks, at the end,
+    // it is the ledger's total (summary.json), to the f32 rounding of the page (1e-7 each).
+    const e = await page.evaluate((f) => window.talusView.dissipation(f), index.length - 1);
+    const onPage = e.reduce((a, x) => a + x, 0);
+    const ledger = (summary?.final_budget?.dissipation ?? []).reduce((a, d) => a + d.normal + d.friction, 0);
+    check('dissipation on the page adds up to the run\'s ledger', ledger > 0 && Math.abs(onPage - ledger) <= 1e-5 * ledger,
+      `${onPage.toPrecision(8)} J on the page, ${ledger.toPrecision(8)} J in summary.json`);
   }
   const foreign = requests.filter((r) => !r.startsWith(url));
   check('no request but the page itself', foreign.length === 0, foreign.join(' '));
