@@ -156,12 +156,15 @@ try {
     await page.screenshot({ path: shot });
   }
 
-  // Play from the start: time advances by itself.
+  // Play from the start: time advances by itself (waited for: on a loaded machine the first
+  // animation frames of software WebGL can take seconds).
   await page.locator('#slider').fill('0');
   await page.locator('#play').click();
-  await page.waitForTimeout(800);
+  const t0 = Number(index[0][0]);
+  const advanced = await page.waitForFunction((t) => window.talusView.time() > t, t0, { timeout: 30000 })
+    .then(() => true, () => false);
   const t = await page.evaluate(() => window.talusView.time());
-  check('play advances time', t > Number(index[0][0]), `t = ${t} s after 0.8 s`);
+  check('play advances time', advanced && t > t0, `t = ${t} s`);
   await page.locator('#play').click();
 
   // The other colour quantity, when the run has it.
