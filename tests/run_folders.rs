@@ -103,15 +103,11 @@ fn a_killed_run_resumed_into_its_folder_ends_with_the_uninterrupted_outputs() {
     // The killed run wrote past its checkpoint: the resume must drop those rows.
     let at = talus_scenario::checkpoint::read(&checkpoint).unwrap().time;
     let front = std::fs::read_to_string(killed.join("front.csv")).unwrap();
-    let last: f64 = front
-        .lines()
+    let last = talus_obs_front::parse(&front, "front.csv")
+        .unwrap()
         .last()
         .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+        .time;
     assert!(
         last > at,
         "front.csv ends at {last} s, the checkpoint is at {at} s"
