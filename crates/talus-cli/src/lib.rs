@@ -9,6 +9,7 @@ pub mod run;
 pub mod runlock;
 pub mod sweep;
 pub mod threads;
+pub mod view;
 
 /// The span-preserving RON editor and the field paths of `talus sweep` (`set`), kept in
 /// talus-scenario so that the Python package edits scenarios by the same paths.
