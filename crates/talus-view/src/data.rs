@@ -213,39 +213,38 @@ fn read_dissipation(
     let Ok(text) = std::fs::read_to_string(&path) else {
         return Ok(None);
     };
+    /// A row of the file: time (s), body id, energies (J).
+    #[derive(serde::Deserialize)]
+    struct Row {
+        time_s: f64,
+        body: u32,
+        #[serde(rename = "normal_J")]
+        normal: f64,
+        #[serde(rename = "friction_J")]
+        friction: f64,
+    }
+    let expect = talus_csv::Expect {
+        header: Some("time_s,body,normal_J,friction_J"),
+        finite: true,
+    };
+    let table = talus_csv::parse::<Row>(&text, &path.display().to_string(), expect)?;
     // samples: (time, [energy per body]) in file order, which is time order.
     let mut samples: Vec<(f64, Vec<f64>)> = Vec::new();
     let index: std::collections::HashMap<u32, usize> =
         ids.iter().enumerate().map(|(k, &id)| (id, k)).collect();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let bad = |what: &str| {
-            format!(
-                "{}: line {}: {what}; expected `time_s,body,normal_J,friction_J`",
-                path.display(),
-                k + 1
-            )
-        };
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 4 {
-            return Err(bad(&format!("{} fields", f.len())));
-        }
-        let t: f64 = f[0].parse().map_err(|_| bad("time is not a number"))?;
-        let id: u32 = f[1].parse().map_err(|_| bad("body is not an id"))?;
-        let (Ok(en), Ok(ef)) = (f[2].parse::<f64>(), f[3].parse::<f64>()) else {
-            return Err(bad("energy is not a number"));
-        };
-        if samples.last().is_none_or(|s| s.0 != t) {
-            if samples.last().is_some_and(|s| s.0 > t) {
-                return Err(bad("time goes backwards"));
+    for (row, line) in table.rows.iter().zip(&table.lines) {
+        if samples.last().is_none_or(|s| s.0 != row.time_s) {
+            if samples.last().is_some_and(|s| s.0 > row.time_s) {
+                return Err(format!(
+                    "{}: line {line}: time goes backwards",
+                    path.display()
+                ));
             }
-            samples.push((t, vec![0.0; ids.len()]));
+            samples.push((row.time_s, vec![0.0; ids.len()]));
         }
         // Supports (and bodies the frames never had) have no brick to colour.
-        if let Some(&b) = index.get(&id) {
-            samples.last_mut().expect("pushed above").1[b] = en + ef;
+        if let Some(&b) = index.get(&row.body) {
+            samples.last_mut().expect("pushed above").1[b] = row.normal + row.friction;
         }
     }
     let mut data = Vec::with_capacity(times.len() * ids.len() * 4);
