@@ -107,6 +107,26 @@ impl Series {
         Ok(Some(series))
     }
 
+    /// What a checkpoint keeps of an observer writing this series every interval: its next
+    /// writing time `next` (s) and how many files the series lists ([`Series::resume_saved`]
+    /// reads it back).
+    pub fn save(&self, next: Real) -> Option<talus_core::serde_json::Value> {
+        talus_core::serde_json::to_value((next, self.entries.len())).ok()
+    }
+
+    /// The series at `pvd` and the next writing time (s) of a resumed run, from what
+    /// [`Series::save`] kept; `None` if nothing was kept or the files are not that run's
+    /// (see [`Series::resume`]).
+    pub fn resume_saved(
+        pvd: &Path,
+        saved: Option<&talus_core::serde_json::Value>,
+    ) -> std::io::Result<Option<(Series, Real)>> {
+        let Some((next, frames)) = talus_core::observer::read_saved::<(Real, usize)>(saved) else {
+            return Ok(None);
+        };
+        Ok(Series::resume(pvd, frames)?.map(|s| (s, next)))
+    }
+
     /// Writes the collection to `path` (atomically: a reader never sees a torn list).
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         write_atomic(path, self.pvd_text().as_bytes())

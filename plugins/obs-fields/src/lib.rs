@@ -388,21 +388,9 @@ impl FieldsObserver {
     }
 }
 
-/// What a checkpoint keeps of the observer: the next writing time (s) and how many files its
-/// series listed.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Saved {
-    next: Real,
-    frames: usize,
-}
-
 impl Observer for FieldsObserver {
     fn save(&self) -> Option<talus_core::serde_json::Value> {
-        let saved = Saved {
-            next: self.next,
-            frames: self.series.entries().len(),
-        };
-        talus_core::serde_json::to_value(saved).ok()
+        self.series.save(self.next)
     }
 
     fn resume(
@@ -412,15 +400,12 @@ impl Observer for FieldsObserver {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
-            return Ok(false);
-        };
-        let Some(series) =
-            Series::resume(&out_dir.join("fields").join("fields.pvd"), saved.frames)?
+        let Some((series, next)) =
+            Series::resume_saved(&out_dir.join("fields").join("fields.pvd"), saved)?
         else {
             return Ok(false);
         };
-        (self.series, self.next, self.dir) = (series, saved.next, out_dir.join("fields"));
+        (self.series, self.next, self.dir) = (series, next, out_dir.join("fields"));
         Ok(true)
     }
 

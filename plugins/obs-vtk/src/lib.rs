@@ -105,21 +105,9 @@ impl VtkObserver {
     }
 }
 
-/// What a checkpoint keeps of the observer: the next writing time (s) and how many files its
-/// series listed.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Saved {
-    next: Real,
-    frames: usize,
-}
-
 impl Observer for VtkObserver {
     fn save(&self) -> Option<talus_core::serde_json::Value> {
-        let saved = Saved {
-            next: self.next,
-            frames: self.series.entries().len(),
-        };
-        talus_core::serde_json::to_value(saved).ok()
+        self.series.save(self.next)
     }
 
     fn resume(
@@ -129,13 +117,10 @@ impl Observer for VtkObserver {
         _run: &talus_core::snapshot::RunRecord,
         saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let Some(saved) = talus_core::observer::read_saved::<Saved>(saved) else {
+        let Some((series, next)) = Series::resume_saved(&out_dir.join("bodies.pvd"), saved)? else {
             return Ok(false);
         };
-        let Some(series) = Series::resume(&out_dir.join("bodies.pvd"), saved.frames)? else {
-            return Ok(false);
-        };
-        (self.series, self.next, self.dir) = (series, saved.next, out_dir.to_path_buf());
+        (self.series, self.next, self.dir) = (series, next, out_dir.to_path_buf());
         Ok(true)
     }
 
