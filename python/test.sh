@@ -11,7 +11,7 @@ if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-    "maturin>=1.9,<2" pytest numpy pandas
+    "maturin>=1.9,<2" pytest numpy pandas matplotlib
 # `maturin develop` installs into the active virtual environment.
 export VIRTUAL_ENV="$PWD/$venv"
 "$venv/bin/maturin" develop --release --locked --manifest-path python/Cargo.toml --quiet
