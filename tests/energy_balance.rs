@@ -9,10 +9,7 @@ use common::*;
 fn heap_of_50_bricks_closes_its_energy_budget() {
     let mut b = build("heap-50.ron", &[]);
     let start = b.sim.budget();
-    assert_eq!(
-        b.sim.world().query::<&talus_core::Inertia>().iter().count(),
-        50
-    );
+    assert_eq!(b.sim.free_body_count(), 50);
     let e0 = start.total();
     let pe0 = start.potential;
     assert!(pe0 > 0.1, "initial potential energy {pe0} J");

@@ -143,12 +143,7 @@ impl PyScenario {
         let built = py
             .detach(|| loaded.build())
             .map_err(|e| scenario_error(py, &e))?;
-        let bodies = built
-            .sim
-            .world()
-            .query::<&talus_core::Inertia>()
-            .iter()
-            .count();
+        let bodies = built.sim.free_body_count();
         Ok((bodies, built.critical_dt))
     }
 

@@ -181,12 +181,7 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
     let after = built.sim.phase_times();
     let share = |a: std::time::Duration, b: std::time::Duration| (a - b).as_secs_f64() / wall;
     let (cands, active) = built.sim.subcontact_counts();
-    let bodies = built
-        .sim
-        .world()
-        .query::<&talus_core::Inertia>()
-        .iter()
-        .count();
+    let bodies = built.sim.free_body_count();
     // One pass of the watchdog as `talus run` makes it at each output time (the energy budget,
     // the checks and the snapshot of the last good state kept in memory), against the time of
     // 1000 steps (the baseline's output interval).

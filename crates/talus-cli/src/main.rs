@@ -244,7 +244,7 @@ fn check(path: &Path) -> ExitCode {
             println!(
                 "{}: ok: {} bodies, dt = {:e} s, critical dt = {}",
                 path.display(),
-                b.sim.world().query::<&talus_core::Inertia>().iter().count(),
+                b.sim.free_body_count(),
                 l.scenario.dt,
                 b.critical_dt
                     .map_or("none".into(), |c| format!("{c:.3e} s"))

@@ -342,12 +342,7 @@ fn run_in(
         .sim
         .set_threads(opts.threads)
         .map_err(|e| e.to_string())?;
-    let bricks = built
-        .sim
-        .world()
-        .query::<&talus_core::Inertia>()
-        .iter()
-        .count();
+    let bricks = built.sim.free_body_count();
     if !s.assumptions.is_empty() {
         let text: String = s.assumptions.iter().map(|a| format!("- {a}\n")).collect();
         write_atomic(

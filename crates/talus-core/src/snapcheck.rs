@@ -3,7 +3,7 @@
 //! supports, free bodies and shapes those of the simulation it is restored into (a checkpoint of
 //! another scenario is refused). Every message names the body, shape, contact or material pair.
 
-use crate::components::{Inertia, Name, ShapeRef, Support};
+use crate::components::{Name, ShapeRef, Support};
 use crate::simulation::Simulation;
 use crate::snapshot::{ShapeRecord, Snapshot};
 use crate::Real;
@@ -150,7 +150,7 @@ pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
         ));
     }
     let world = sim.world();
-    let free = world.query::<&Inertia>().iter().count();
+    let free = sim.free_body_count();
     let mut supports: Vec<String> = world
         .query::<(&Name, &Support)>()
         .iter()

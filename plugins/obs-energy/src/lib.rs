@@ -8,7 +8,7 @@
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use talus_core::observer::{Observer, ObserverPlugin};
-use talus_core::output::write_atomic;
+use talus_core::output::{write_atomic, FileMark};
 use talus_core::{EnergyBudget, Real, Simulation};
 
 /// Accumulates the budget rows of a run.
@@ -94,51 +94,28 @@ impl Observer for EnergyObserver {
         self.flush()
     }
 
+    fn save(&self) -> Option<talus_core::serde_json::Value> {
+        talus_core::serde_json::to_value((FileMark::of(&self.csv), self.worst)).ok()
+    }
+
     fn resume(
         &mut self,
-        sim: &Simulation,
+        _sim: &Simulation,
         out_dir: &Path,
         run: &talus_core::snapshot::RunRecord,
-        _saved: Option<&talus_core::serde_json::Value>,
+        saved: Option<&talus_core::serde_json::Value>,
     ) -> std::io::Result<bool> {
-        let path = out_dir.join("energy.csv");
-        let Ok(text) = std::fs::read_to_string(&path) else {
-            return Ok(false);
-        };
-        let b = sim.budget();
-        let head = header(&b);
-        if !text.starts_with(&head) {
-            return Ok(false);
-        }
-        // Rows up to the checkpoint's time (written with 6 decimals); the row of that time must
-        // be there, and the rows after it (the interrupted run's last ones) are dropped, as is
-        // a torn last row (no end of line).
-        let complete = &text[..text.rfind('\n').map_or(0, |k| k + 1)];
-        let expect = talus_csv::Expect {
-            header: None,
-            finite: false,
-        };
-        let Ok(table) =
-            talus_csv::parse::<ResumeRow>(complete, &path.display().to_string(), expect)
+        // The rows up to the checkpoint, exactly (a file of another run is refused), and the
+        // largest balance error until then.
+        let Some((mark, worst)) = talus_core::observer::read_saved::<(FileMark, Real)>(saved)
         else {
             return Ok(false);
         };
-        let slack = (0.5 * sim.settings().dt).max(1e-6);
-        let lines: Vec<&str> = complete.lines().collect();
-        let (mut kept, mut last) = (head.clone(), None);
-        for (row, &line) in table.rows.iter().zip(&table.lines) {
-            if row.time_s > sim.time() + slack {
-                break;
-            }
-            self.worst = self.worst.max(row.balance_error_J.abs());
-            kept.push_str(lines[line as usize - 1]);
-            kept.push('\n');
-            last = Some(row.time_s);
-        }
-        if last.is_none_or(|t| (t - sim.time()).abs() > slack) {
+        let path = out_dir.join("energy.csv");
+        let Some(csv) = mark.prefix_of(&path) else {
             return Ok(false);
-        }
-        self.csv = kept;
+        };
+        (self.csv, self.worst) = (csv, worst);
         self.initial_total = Some(run.initial_total);
         self.initial_potential = run.initial_potential;
         self.path = Some(path);
@@ -154,14 +131,6 @@ impl EnergyObserver {
             None => Ok(()),
         }
     }
-}
-
-/// What a resume reads of a row of `energy.csv`: its time (s) and the balance error (J).
-#[derive(serde::Deserialize)]
-#[allow(non_snake_case)] // the fields are named as the columns, units included
-struct ResumeRow {
-    time_s: Real,
-    balance_error_J: Real,
 }
 
 talus_core::inventory::submit! {

@@ -114,6 +114,11 @@ impl Simulation {
         missed
     }
 
+    /// Free bodies (those with mass and inertia; supports excluded) in the world.
+    pub fn free_body_count(&self) -> usize {
+        self.world.query::<&crate::Inertia>().iter().count()
+    }
+
     /// Body pairs in the Verlet list.
     pub fn pair_count(&self) -> usize {
         self.solver.table.pairs.len()
