@@ -107,17 +107,39 @@ fn bodies_starting_inside_one_another_are_reported_before_the_first_step() {
 
 #[test]
 fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint() {
-    // kn = 10 N/m: the brick (6.3 g) falling 50 mm sinks by about sqrt(2 m g h / kn) = 25 mm,
-    // far beyond the 1 mm sweeping radius.
+    // kn = 10 N/m: the brick (6.3 g) falling 50 mm would sink by about sqrt(2 m g h / kn) =
+    // 25 mm, far beyond the 2 mm at which its core meets the board's (1 mm + 1 mm radii).
+    // Outputs every 50 ms: the 0.2 mm before the cores meet are crossed in 0.2 ms, between two
+    // outputs, so only the check after every step can stop it.
     let path = edited(
         "brick-drop.ron",
-        &[("params: (kn: 1e5,", "params: (kn: 10.0,")],
+        &[
+            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
+            ("output_interval: 1e-3,", "output_interval: 0.05,"),
+        ],
         "soft",
     );
     let (code, err, out) = run(&path);
     assert_eq!(code, STOPPED, "{err}");
     assert!(err.contains("watchdog (overlap)"), "{err}");
     assert!(err.contains("bodies 0 and 1 overlap by"), "{err}");
+    // Closed form: contact after a free fall of h = 50 mm, at t0 = sqrt(2h/g), speed v0 = g t0;
+    // then the overlap x grows as v0 t + g t^2 / 2 less the spring's k x^2 t^2 / (2m)-order
+    // correction (under 1 % over 1.8 mm), so it passes 0.9 x 2 mm at t0 + t1.
+    let (g, h, x) = (9.81_f64, 0.05, 0.9 * 2e-3);
+    let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
+    let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
+    let expected = ((t0 + t1) / 1e-5).ceil() as i64;
+    let step: i64 = err
+        .split("(after step ")
+        .nth(1)
+        .and_then(|s| s.split(')').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no step in {err}"));
+    assert!(
+        (step - expected).abs() <= 5,
+        "stopped after step {step}, expected {expected} ({err})"
+    );
     let snap = talus_scenario::checkpoint::read(&out.join("watchdog.json")).expect("readable");
     assert!(snap.time > 0.0);
     nothing_non_finite(&out);

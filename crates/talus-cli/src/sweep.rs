@@ -539,23 +539,27 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
             let dir = out.join(&r.name);
             std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
             let scenario = dir.join("scenario.ron");
+            // A run stopped before its end (the sweep killed, the session over) goes on from its
+            // last checkpoint when its folder holds one of the same scenario; any other folder
+            // content is overwritten by a run from the start.
+            let checkpoint = dir.join("checkpoint.json");
+            let same = std::fs::read_to_string(&scenario).is_ok_and(|t| t == r.text);
+            if same && !opts.fresh && checkpoint.is_file() {
+                eprintln!("talus sweep: `{}` resumes from its checkpoint", r.name);
+                let code = run::run(&scenario, &run_options(&dir, Some(checkpoint), threads));
+                return if code == std::process::ExitCode::SUCCESS {
+                    Ok(())
+                } else {
+                    Err(format!("run `{}` failed (see above)", r.name))
+                };
+            }
             write_atomic(&scenario, r.text.as_bytes()).map_err(|e| e.to_string())?;
             if has_prep {
                 let from = out.join("prepared").join(format!("{}.json", r.packing));
                 std::fs::copy(&from, dir.join("prepared.json"))
                     .map_err(|e| format!("{}: {e}", from.display()))?;
             }
-            let code = run::run(
-                &scenario,
-                &RunOptions {
-                    out: Some(dir.clone()),
-                    quiet: true,
-                    from: None,
-                    fresh: false,
-                    prepared: None,
-                    threads,
-                },
-            );
+            let code = run::run(&scenario, &run_options(&dir, None, threads));
             if code == std::process::ExitCode::SUCCESS {
                 Ok(())
             } else {
@@ -568,4 +572,16 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     }
     compare(&file, &runs, &out)?;
     Ok(out)
+}
+
+/// The options of one run of a sweep, into its folder, quiet, from a checkpoint or the start.
+fn run_options(dir: &Path, from: Option<PathBuf>, threads: usize) -> RunOptions {
+    RunOptions {
+        out: Some(dir.to_path_buf()),
+        quiet: true,
+        from,
+        fresh: false,
+        prepared: None,
+        threads,
+    }
 }

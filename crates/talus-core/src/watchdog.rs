@@ -4,7 +4,8 @@
 //! It watches what precedes or marks a blow-up: a number of the state that is not finite, a
 //! free body moving more than the level-1 Verlet margin in one step (the lists can then miss
 //! its contacts: it passes through a board), two bodies overlapping by more than a fraction of
-//! their sweeping radius (the cores interpenetrate: the contact geometry no longer holds), a free
+//! the sum of their sweeping radii (at the full sum their cores touch: the contact geometry of
+//! the sphero-bodies no longer holds), a free
 //! body leaving the domain, and the energy balance error growing beyond a fraction of the
 //! energy released. After every step, a [`StepGuard`] reads what the step's own drift pass
 //! gathered (every number finite, the fastest free body, the box of the free bodies: a few
@@ -33,8 +34,9 @@ pub enum Action {
 pub struct WatchdogSettings {
     /// What a failed check does.
     pub action: Action,
-    /// Largest overlap of two bodies, as a fraction of the smaller non-zero sweeping radius of
-    /// the two (dimensionless).
+    /// Largest overlap of two bodies, as a fraction of the sum of their sweeping radii, the
+    /// overlap at which their cores touch (dimensionless; the default 0.9 stops 0.2 mm before
+    /// two 1 mm-rounded cores meet, where the contact would be lost).
     pub overlap_fraction: Real,
     /// Largest |balance error| as a fraction of the energy released (J/J).
     pub energy_error: Real,
@@ -47,7 +49,7 @@ impl Default for WatchdogSettings {
     fn default() -> Self {
         WatchdogSettings {
             action: Action::Stop,
-            overlap_fraction: 1.0,
+            overlap_fraction: 0.9,
             energy_error: 0.1,
             domain: None,
         }
@@ -88,6 +90,8 @@ pub struct StepGuard {
     pub domain: (Vector, Vector),
     /// Largest speed of a free body (m/s): the Verlet margin per step.
     pub max_speed: Real,
+    /// Largest overlap of two bodies as a fraction of the sum of their sweeping radii.
+    pub overlap_fraction: Real,
     /// Whether a failure ends [`Simulation::advance`] at the step where it happened (a stopping
     /// watchdog), or only is kept for the next output time (a warning one).
     pub stop: bool,
@@ -97,7 +101,7 @@ pub struct StepGuard {
 /// the synchronised world that follow it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepAlarm {
-    /// Short name of the check (`non-finite`, `step`, `domain`).
+    /// Short name of the check (`non-finite`, `step`, `domain`, `overlap`).
     pub check: &'static str,
     /// Simulated time (s) at the end of the step that failed.
     pub time: Real,
@@ -153,6 +157,16 @@ impl StepGuard {
                      ({:.3e} m/s): its contacts could be missed",
                     watch.fastest_sq.sqrt(),
                     self.max_speed
+                ),
+            );
+        }
+        if watch.deepest > self.overlap_fraction {
+            return alarm(
+                "overlap",
+                format!(
+                    "two bodies overlap by {:.3} of the sum of their sweeping radii, more than \
+                     {}: their cores are about to meet",
+                    watch.deepest, self.overlap_fraction
                 ),
             );
         }
@@ -212,6 +226,7 @@ impl Watchdog {
         StepGuard {
             domain: self.domain,
             max_speed: sim.settings().pair_margin / sim.settings().dt,
+            overlap_fraction: self.settings.overlap_fraction,
             stop: self.settings.action == Action::Stop,
         }
     }
@@ -221,7 +236,7 @@ impl Watchdog {
     /// fastest body's drift speed is a half-step velocity, a little above the synchronised one).
     pub fn check_alarm(&self, sim: &Simulation, alarm: &StepAlarm) -> Trip {
         let step = format!(" (after step {})", alarm.step);
-        match self.check_bodies(sim) {
+        match self.check_bodies(sim).and_then(|()| self.check_contacts(sim)) {
             Err(mut t) => {
                 t.message += &step;
                 t
@@ -354,18 +369,14 @@ impl Watchdog {
         Ok(())
     }
 
-    /// The smallest non-zero sweeping radius of two bodies' shapes (m).
+    /// Sum of the two bodies' sweeping radii (m): the overlap at which their cores touch.
     fn radius(sim: &Simulation, a: hecs::Entity, b: hecs::Entity) -> Real {
         let r = |e| {
             sim.world()
                 .get::<&ShapeRef>(e)
                 .map_or(0.0, |s| sim.shape(*s).radius())
         };
-        let (ra, rb) = (r(a), r(b));
-        match (ra > 0.0, rb > 0.0) {
-            (true, true) => ra.min(rb),
-            _ => ra.max(rb),
-        }
+        r(a) + r(b)
     }
 
     fn overlap_trip(&self, sim: &Simulation, pair: (usize, usize), overlap: Real, r: Real) -> Trip {
@@ -373,8 +384,8 @@ impl Watchdog {
             check: "overlap",
             time: sim.time(),
             message: format!(
-                "bodies {} and {} overlap by {overlap:.3e} m, more than {} of their sweeping \
-                 radius {r:e} m: their cores interpenetrate",
+                "bodies {} and {} overlap by {overlap:.3e} m, more than {} of the sum of their \
+                 sweeping radii {r:e} m: their cores are about to meet",
                 pair.0, pair.1, self.settings.overlap_fraction
             ),
             finite: true,

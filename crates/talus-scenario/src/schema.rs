@@ -133,7 +133,8 @@ pub struct WatchdogDef {
     /// printed once and the run goes on.
     #[serde(default)]
     pub action: WatchdogAction,
-    /// Largest overlap of two bodies as a fraction of their sweeping radius (default 1).
+    /// Largest overlap of two bodies as a fraction of the sum of their sweeping radii, the
+    /// overlap at which their cores touch (default 0.9).
     #[serde(default)]
     pub overlap_fraction: Option<f64>,
     /// Largest energy balance error as a fraction of the energy released (default 0.1).

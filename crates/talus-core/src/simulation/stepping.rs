@@ -352,7 +352,9 @@ impl Simulation {
 
         s.steps += 1;
         s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
-        motion.watch
+        let mut watch = motion.watch;
+        watch.deepest = s.table.deepest;
+        watch
     }
 }
 

@@ -265,6 +265,9 @@ pub(crate) struct StepWatch {
     pub lo: Vector,
     /// See `lo`.
     pub hi: Vector,
+    /// Deepest overlap of the step's contacts as a fraction of the sum of the two sweeping radii
+    /// (set by the force pass that follows the drift).
+    pub deepest: Real,
 }
 
 impl StepWatch {
@@ -274,6 +277,7 @@ impl StepWatch {
             fastest_sq: 0.0,
             lo: Vector::repeat(Real::INFINITY),
             hi: Vector::repeat(Real::NEG_INFINITY),
+            deepest: 0.0,
         }
     }
 
@@ -294,6 +298,7 @@ impl StepWatch {
             fastest_sq: a.fastest_sq.max(b.fastest_sq),
             lo: a.lo.inf(&b.lo),
             hi: a.hi.sup(&b.hi),
+            deepest: a.deepest.max(b.deepest),
         }
     }
 }

@@ -78,15 +78,17 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
         + (turn_reach(bi, bj, ctx.shapes) - Real::from(pair.turn0))
 }
 /// Evaluates one chunk of pairs with its block, booking energies per class in `energy`;
-/// returns the number of level-2 refreshes.
+/// returns the number of level-2 refreshes and the chunk's deepest overlap, as a fraction of
+/// the sum of the two sweeping radii (the overlap at which the cores meet).
 pub(crate) fn evaluate_chunk(
     pairs: &mut [Pair],
     block: &mut Block,
     energy: &mut [[Real; 3]],
     ctx: &EvalContext,
     scratch: &mut Scratch,
-) -> u64 {
+) -> (u64, Real) {
     scratch.refreshes = 0;
+    let mut deepest: Real = 0.0;
     for k in 0..pairs.len() {
         // The second bodies of the coming pairs are read out of order: ask for them before they
         // are needed (the pairs and their block are read in order).
@@ -99,7 +101,8 @@ pub(crate) fn evaluate_chunk(
             refresh(pair, block, ctx, scratch);
             moved = 0.0;
         }
-        let d = eval_pair(pair, block, ctx, moved);
+        let (d, depth) = eval_pair(pair, block, ctx, moved);
+        deepest = deepest.max(depth);
         let e = &mut energy[pair.class as usize];
         e[0] += d[0];
         e[1] += d[1];
@@ -108,7 +111,7 @@ pub(crate) fn evaluate_chunk(
     if block.wants_compaction() {
         block.compact(pairs, &mut scratch.fresh);
     }
-    scratch.refreshes
+    (scratch.refreshes, deepest)
 }
 
 /// Lists the pair's candidates anew.
@@ -149,15 +152,22 @@ fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
-/// friction, rolling. A candidate whose gap at listing exceeds `moved` cannot touch and is not
+/// friction, rolling; and the deepest overlap as a fraction of the sum of the two sweeping
+/// radii. A candidate whose gap at listing exceeds `moved` cannot touch and is not
 /// evaluated.
 #[inline]
-fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real) -> [Real; 3] {
+fn eval_pair(
+    pair: &mut Pair,
+    block: &mut Block,
+    ctx: &EvalContext,
+    moved: Real,
+) -> ([Real; 3], Real) {
     let mut dissipated = [0.0; 3];
+    let mut deepest: Real = 0.0;
     if pair.is_far() {
         // No candidate, no history, no force: half the pairs of a dense packing.
         debug_assert!(pair.active == 0);
-        return dissipated;
+        return (dissipated, deepest);
     }
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
@@ -181,6 +191,9 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     // Curvature radii of the features: the sweeping radius for a vertex or an edge, none
     // (infinite) for a face.
     let swept = [shi.radius(), shj.radius()];
+    // Two cores of radius 0 cannot overlap: no fraction to watch.
+    let reach = swept[0] + swept[1];
+    let per_reach = if reach > 0.0 { 1.0 / reach } else { 0.0 };
     let rel_angvel = bi.angvel - bj.angvel;
     // The pair's rotational inertia, for a law with moments only (smallest principal moments).
     let rotational_inertia = if entry.moment {
@@ -265,6 +278,7 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
                     branches: [g.point - bi.pos, g.point - bj.pos],
                     rotational_inertia,
                 };
+                deepest = deepest.max(g.overlap * per_reach);
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.set_flags(true, false);
                 slot.point = g.point;
@@ -320,5 +334,5 @@ fn eval_pair(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, moved: Real)
     block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
-    dissipated
+    (dissipated, deepest)
 }

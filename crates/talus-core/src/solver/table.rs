@@ -42,6 +42,9 @@ pub(crate) struct ContactTable {
     pub chunk_energy: Vec<[Real; 3]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
+    /// Deepest overlap of the last evaluation, as a fraction of the sum of the two bodies'
+    /// sweeping radii (1: their cores meet).
+    pub deepest: Real,
     /// Sub-contacts dropped with their pair (a body removed, or the pair left the list) since
     /// the simulation last took them: their stored energy went to the ledger as dissipated.
     pub dropped: Vec<Dropped>,
@@ -96,7 +99,7 @@ impl ContactTable {
         assert_eq!(self.blocks.len(), n_chunks, "one block per chunk of pairs");
         self.chunk_energy.clear();
         self.chunk_energy.resize(n_chunks * classes, [0.0; 3]);
-        let refreshes: u64 = self
+        let (refreshes, deepest) = self
             .pairs
             .par_chunks_mut(PAIR_CHUNK)
             .zip(self.blocks.par_iter_mut())
@@ -108,8 +111,10 @@ impl ContactTable {
                     Err(_) => evaluate_chunk(pairs, block, energy, ctx, &mut Scratch::default()),
                 })
             })
-            .sum();
+            // A sum of integers and a max: the same in any order, for any thread count.
+            .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
         self.refreshes += refreshes;
+        self.deepest = deepest;
     }
 
     /// Adds the last step's dissipation to the ledger, chunk by chunk in order.
