@@ -3,7 +3,7 @@
 //! A sweep file (RON, see `docs/sweeps.md`) names a base scenario and lists variants, each a name
 //! plus edits: any field of the base by path (`set`), the contact law and parameters of
 //! material pairs, the seed of the pour
-//! (`random_orientation_seed` of every `Lattice`), the duration. With `seeds: [...]` every
+//! (`random_orientation_seed` of every `Lattice`, `seed` of every `Random`), the duration. With `seeds: [...]` every
 //! variant runs once per seed, so that the comparison gives a mean and a spread over packings.
 //!
 //! Runs share their preparation: for each distinct packing (seed, and the edits of pairs whose
@@ -228,6 +228,40 @@ fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
     true
 }
 
+/// The scenario `text` with its pour seeded by `seed`, after the variant's other edits (which
+/// may replace the base's generators): the k-th generator of `bodies` (a `Lattice`'s
+/// `random_orientation_seed`, a `Random`'s `seed`) gets seed + k 2^32, so that two generators
+/// of one pour (the courses of a pile, say) draw apart, and no generator of one run draws
+/// another run's (seeds below 2^32). An error when there is no generator to seed.
+fn seeded(text: &str, seed: u64) -> Result<String, String> {
+    let root = ronedit::parse(text).map_err(|e| format!("generated scenario: {e}"))?;
+    let generators: Vec<(&Node, &str)> = root
+        .field("bodies")
+        .map(|b| {
+            b.items()
+                .iter()
+                .filter_map(|n| match n.name() {
+                    Some("Lattice") => Some((n, "random_orientation_seed")),
+                    Some("Random") => Some((n, "seed")),
+                    _ => None,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    if generators.is_empty() {
+        return Err("seeds are given but the scenario has no `Lattice` or `Random` bodies".into());
+    }
+    let mut e = Edits::default();
+    for (k, (g, field)) in generators.iter().enumerate() {
+        let s = seed.wrapping_add((k as u64) << 32).to_string();
+        match g.field(field) {
+            Some(n) => e.replace(n, s),
+            None => e.add_field(text, g, field, &s),
+        }
+    }
+    e.apply(text)
+}
+
 /// The runs of a sweep: every variant with every seed, as standalone scenario texts.
 pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
     let root = ronedit::parse(base).map_err(|e| format!("base scenario: {e}"))?;
@@ -244,15 +278,6 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
         .field("preparation")
         .and_then(|p| p.field("contacts"))
         .map(|c| c.items().iter().collect())
-        .unwrap_or_default();
-    let lattices: Vec<&Node> = root
-        .field("bodies")
-        .map(|b| {
-            b.items()
-                .iter()
-                .filter(|n| n.name() == Some("Lattice"))
-                .collect()
-        })
         .unwrap_or_default();
     let mut names = std::collections::BTreeSet::new();
     let mut runs = Vec::new();
@@ -274,12 +299,6 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
             (_, false) => sweep.seeds.iter().map(|&s| Some(s)).collect(),
             _ => vec![None],
         };
-        if seeds[0].is_some() && lattices.is_empty() {
-            return Err(format!(
-                "variant `{}`: seeds are given but the base has no `Lattice` bodies",
-                v.name
-            ));
-        }
         for seed in seeds {
             let name = match seed {
                 Some(s)
@@ -317,18 +336,6 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
                     changed = true;
                 }
                 e.replace(node, text);
-            }
-            if let Some(s) = seed {
-                // The k-th lattice of the base gets seed + k 2^32: two lattices of one pour (the
-                // courses of a pile, say) draw different orientations, and no lattice of one
-                // run draws those of another run's (seeds below 2^32).
-                for (k, l) in lattices.iter().enumerate() {
-                    let s = s.wrapping_add((k as u64) << 32).to_string();
-                    match l.field("random_orientation_seed") {
-                        Some(n) => e.replace(n, s),
-                        None => e.add_field(base, l, "random_orientation_seed", &s),
-                    }
-                }
             }
             if let Some(a) = v.slope_deg {
                 let base_slope = root.field("slope_deg").and_then(|n| n.number());
@@ -378,6 +385,9 @@ pub fn plan(sweep: &SweepFile, base: &str) -> Result<Vec<RunSpec>, String> {
             let mut text = e
                 .apply(base)
                 .map_err(|err| format!("variant `{}`: {err}", v.name))?;
+            if let Some(s) = seed {
+                text = seeded(&text, s).map_err(|err| format!("variant `{}`: {err}", v.name))?;
+            }
             text.insert_str(
                 0,
                 &format!(

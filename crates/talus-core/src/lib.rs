@@ -22,6 +22,7 @@ pub mod heap;
 pub mod law;
 pub mod model;
 pub mod observer;
+pub mod oscillation;
 pub mod output;
 pub mod packing;
 pub mod params;

@@ -11,6 +11,7 @@ pub mod mass;
 pub mod math;
 pub mod mesh;
 pub mod posed;
+pub mod separation;
 pub mod shape;
 pub mod solid;
 

@@ -7,6 +7,7 @@
 
 pub mod checkpoint;
 pub mod meshfile;
+pub mod pour;
 pub mod rng;
 pub mod ronedit;
 pub mod ronkeys;
@@ -436,6 +437,30 @@ impl Loaded {
             support_materials.push(m);
         }
 
+        // A preparation may shake some supports (a vibrated box).
+        let mut shaken_until = None;
+        if let Some(v) = prep.and_then(|p| p.vibration.as_ref()) {
+            let at = ["preparation", "vibration"];
+            let motion = v
+                .motion()
+                .map_err(|e| self.err("preparation.vibration".into(), &at, e))?;
+            for name in &v.supports {
+                let mut m = motion;
+                if !fixed(name) {
+                    m.amplitude = turn(m.amplitude);
+                }
+                if !sim.set_oscillation(name, Some(m)) {
+                    let known: Vec<_> = s.supports.iter().map(|d| d.name.as_str()).collect();
+                    return Err(self.err(
+                        "preparation.vibration.supports".into(),
+                        &["preparation", "vibration", &quoted(name)],
+                        format!("unknown support `{name}`; defined: {}", known.join(", ")),
+                    ));
+                }
+            }
+            shaken_until = Some(motion.end);
+        }
+
         // Free bodies: each (shape, material) gets its mass properties once, and its shape is
         // moved into the principal frame.
         let mut free: HashMap<(String, u16), (talus_core::ShapeRef, MassProperties)> =
@@ -448,6 +473,9 @@ impl Loaded {
                     shape, material, ..
                 }
                 | BodiesDef::Lattice {
+                    shape, material, ..
+                }
+                | BodiesDef::Random {
                     shape, material, ..
                 } => (shape, material),
             };
@@ -515,6 +543,40 @@ impl Loaded {
                         inertia,
                     );
                     free_materials.push(m);
+                }
+                BodiesDef::Random {
+                    count,
+                    region,
+                    seed,
+                    max_attempts,
+                    velocity,
+                    ..
+                } => {
+                    let frame =
+                        rotation(&region.frame).map_err(|e| self.err(entry.clone(), &at, e))?;
+                    let bodies = pour::random_fill(
+                        sh,
+                        *count,
+                        region,
+                        frame,
+                        *seed,
+                        max_attempts.unwrap_or(10_000),
+                    )
+                    .map_err(|e| self.err(format!("{entry}.region"), &at, e))?;
+                    sim.reserve_bodies(*count);
+                    for (p, r) in bodies {
+                        sim.spawn_body(
+                            sref,
+                            m,
+                            place(p, r),
+                            Velocity {
+                                linear: turn(v3(*velocity)),
+                                angular: Vector::zeros(),
+                            },
+                            inertia,
+                        );
+                        free_materials.push(m);
+                    }
                 }
                 BodiesDef::Lattice {
                     origin,
@@ -749,7 +811,10 @@ impl Loaded {
         let plan = RunPlan {
             duration,
             output_interval: s.output_interval,
-            rest_threshold: rest.as_ref().map(|r| (r.kinetic_energy, r.after_s)),
+            // Not at rest while the box is shaken.
+            rest_threshold: rest
+                .as_ref()
+                .map(|r| (r.kinetic_energy, r.after_s.max(shaken_until.unwrap_or(0.0)))),
         };
         let watchdog = self.watchdog()?;
         Ok(Built {

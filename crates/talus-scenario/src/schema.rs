@@ -97,6 +97,9 @@ pub struct Preparation {
     /// being tilted would.
     #[serde(default)]
     pub gravity: Option<Vec3>,
+    /// Supports shaken while preparing (a vibrated box compacting its fill), if any.
+    #[serde(default)]
+    pub vibration: Option<crate::pour::Vibration>,
 }
 
 fn default_gravity() -> Vec3 {
@@ -316,6 +319,25 @@ pub enum BodiesDef {
         /// into columns.
         #[serde(default)]
         stagger: bool,
+        /// Initial velocity of every body (m/s).
+        #[serde(default)]
+        velocity: Vec3,
+    },
+    /// `count` bodies at random positions and orientations (uniform over all rotations) inside
+    /// a box-shaped `region`, none overlapping another (random sequential placement, each
+    /// candidate tested exactly against its neighbours): bricks dropped at random into a box.
+    Random {
+        shape: String,
+        material: String,
+        /// Number of bodies.
+        count: u32,
+        /// Where they are placed: each body lies wholly inside.
+        region: crate::pour::Region,
+        /// Seed of the positions and orientations.
+        seed: u64,
+        /// Candidates drawn for one body before the placement gives up (default 10 000).
+        #[serde(default)]
+        max_attempts: Option<u32>,
         /// Initial velocity of every body (m/s).
         #[serde(default)]
         velocity: Vec3,

@@ -195,6 +195,21 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
                     }
                 }
             }
+            BodiesDef::Random {
+                shape,
+                count,
+                velocity,
+                ..
+            } => {
+                any |= *count > 0;
+                if !finite3(velocity) {
+                    return err(
+                        format!("{entry}.velocity"),
+                        &["bodies", &q(shape)],
+                        format!("`velocity` must be three finite numbers, got {velocity:?}"),
+                    );
+                }
+            }
         }
     }
     if !any {
@@ -227,6 +242,7 @@ pub fn body_count(s: &Scenario) -> u64 {
         .iter()
         .map(|d| match d {
             BodiesDef::Body { .. } => 1u64,
+            BodiesDef::Random { count, .. } => *count as u64,
             BodiesDef::Lattice { counts, limit, .. } => {
                 let sites = counts.iter().fold(1u64, |n, &c| n.saturating_mul(c as u64));
                 limit.map_or(sites, |l| sites.min(l as u64))

@@ -152,6 +152,9 @@ pub(crate) struct Solver {
     pub(crate) step_origin: u64,
     /// Earliest removal time of a support still in the world (s).
     next_removal: Option<Real>,
+    /// Dense index and motion of each oscillating support, laid out with the bodies (empty
+    /// for almost every run).
+    oscillating: Vec<(u32, crate::oscillation::Oscillation)>,
     /// The thread pool every parallel loop of the solver runs in, started at the first step
     /// (so that building many small simulations costs no threads) unless set before.
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
@@ -225,6 +228,7 @@ impl Simulation {
                 rebuilds: 0,
                 times: PhaseTimes::default(),
                 next_removal: None,
+                oscillating: Vec::new(),
                 pool: None,
                 threads: 0,
                 guard: None,

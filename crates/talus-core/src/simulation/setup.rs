@@ -202,6 +202,38 @@ impl Simulation {
         !found.is_empty()
     }
 
+    /// Shakes the support called `name` with `motion` (or with `None` stops shaking it, at
+    /// rest); false if there is none. Its velocity is then the motion's alone.
+    pub fn set_oscillation(
+        &mut self,
+        name: &str,
+        motion: Option<crate::oscillation::Oscillation>,
+    ) -> bool {
+        let found: Vec<Entity> = self
+            .world
+            .query::<(Entity, &Name, &Support)>()
+            .iter()
+            .filter(|(_, n, _)| n.0 == name)
+            .map(|(e, ..)| e)
+            .collect();
+        for &e in &found {
+            match motion {
+                Some(m) => {
+                    let _ = self.world.insert_one(e, m);
+                }
+                None => {
+                    let _ = self.world.remove_one::<crate::oscillation::Oscillation>(e);
+                }
+            }
+            if let Ok(mut v) = self.world.get::<&mut Velocity>(e) {
+                *v = Velocity::default();
+            }
+        }
+        // The list of oscillating supports is laid out with the bodies.
+        self.solver.structure_dirty = true;
+        !found.is_empty()
+    }
+
     /// Starts the clock again: time and step count to zero and an empty dissipation ledger, the
     /// bodies and their contact histories kept (a run proper starting from a prepared packing).
     pub fn restart_clock(&mut self) {

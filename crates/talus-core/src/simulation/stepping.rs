@@ -169,6 +169,15 @@ impl Simulation {
             s.structure_dirty = false;
             s.list_valid = false;
             s.next_removal = earliest_removal(&self.world);
+            s.oscillating = s
+                .order
+                .iter()
+                .enumerate()
+                .filter_map(|(k, &e)| {
+                    let o = self.world.get::<&crate::oscillation::Oscillation>(e).ok()?;
+                    Some((k as u32, *o))
+                })
+                .collect();
         } else {
             for (b, &e) in s.bodies.iter_mut().zip(&s.order) {
                 let (fresh, _) = body_state(&self.world, e);
@@ -265,6 +274,11 @@ impl Simulation {
         let dt = s.settings.dt;
         let g = s.settings.gravity;
         let t0 = Instant::now();
+        // Oscillating supports move by their exact displacement over the step.
+        let (ta, tb) = (s.time, s.time + dt);
+        for (k, o) in &s.oscillating {
+            s.bodies[*k as usize].vel = o.mean_velocity(ta, tb);
+        }
         // First half-kick and drift, world vertices and the list's motion bounds: one pass.
         let kinds = &s.kinds;
         // The rotation bound is accumulated in single precision, rounded up.
