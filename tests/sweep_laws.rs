@@ -141,6 +141,94 @@ fn laws_quick_sweep_runs_end_to_end() {
         let bytes = read(out.join(png));
         assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 2000, "{png}");
     }
+    // The study figures: written, and readable (each decodes to an image of the figure size).
+    for png in [
+        "comparison-tornado.png",
+        "comparison-outlines.png",
+        "comparison-shares.png",
+        "comparison-front.png",
+    ] {
+        let decoder = png::Decoder::new(std::io::Cursor::new(read(out.join(png))));
+        let mut reader = decoder.read_info().unwrap_or_else(|e| panic!("{png}: {e}"));
+        let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+        let frame = reader
+            .next_frame(&mut pixels)
+            .unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert!(
+            frame.width >= 900 && frame.height >= 600,
+            "{png}: {frame:?}"
+        );
+        // Not blank: some pixels are neither white nor grey (the data's colours).
+        let coloured = pixels
+            .chunks(3)
+            .filter(|p| p.len() == 3 && (p[0] != p[1] || p[1] != p[2]))
+            .count();
+        assert!(coloured > 1000, "{png}: {coloured} coloured pixels");
+    }
+    // The tornado's numbers are the comparison's effects on L and R: each variant's mean minus
+    // the first one's, with the standard error sqrt(s_v^2/n_v + s_b^2/n_b), recomputed here
+    // from comparison.csv (whose values have 4 decimals: within 1e-3 cm), and the same as the
+    // cells of comparison.md's table of effects (3 decimals).
+    type Bar = std::collections::BTreeMap<String, String>;
+    let tornado = std::fs::read_to_string(out.join("comparison-tornado.csv")).unwrap();
+    let bars = talus_csv::parse::<Bar>(&tornado, "comparison-tornado.csv", Default::default())
+        .unwrap()
+        .rows;
+    assert_eq!(
+        bars.len(),
+        3 * 2,
+        "three laws against the base, L and R each"
+    );
+    let stats = |variant: &str, key: &str| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r["variant"] == variant)
+            .map(|r| num(r, key))
+            .collect();
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var / n)
+    };
+    let effects_table = md.split("## Effects against").nth(1).unwrap();
+    let header: Vec<&str> = effects_table
+        .lines()
+        .find(|l| l.starts_with("| variant"))
+        .unwrap()
+        .split('|')
+        .map(str::trim)
+        .collect();
+    for b in &bars {
+        let (variant, key) = (&b["variant"], &b["measure"]);
+        let (effect, se): (f64, f64) = (
+            b["effect_cm"].parse().unwrap(),
+            b["standard_error_cm"].parse().unwrap(),
+        );
+        let ((mv, qv), (mb, qb)) = (stats(variant, key), stats("bilinear", key));
+        assert!(
+            (effect - (mv - mb)).abs() < 1e-3,
+            "{variant} {key}: {effect}"
+        );
+        assert!(
+            (se - (qv + qb).sqrt()).abs() < 1e-3,
+            "{variant} {key}: se {se}"
+        );
+        let line = effects_table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {variant} |")))
+            .unwrap();
+        let col = header.iter().position(|h| h == key).unwrap();
+        let cell = line.split('|').map(str::trim).nth(col).unwrap();
+        let mut parts = cell.trim_end_matches(" *").split(" +- ");
+        let (d, s): (f64, f64) = (
+            parts.next().unwrap().parse().unwrap(),
+            parts.next().unwrap().parse().unwrap(),
+        );
+        assert!(
+            (d - effect).abs() <= 5e-4 + 1e-9 && (s - se).abs() <= 5e-4 + 1e-9,
+            "{cell}"
+        );
+    }
 
     // --emit: one standalone scenario per run, each valid, and the list for a job array.
     let emit = out.join("emitted");

@@ -118,19 +118,28 @@ pub fn mean_spread(v: &[f64]) -> (f64, f64, usize) {
     (m, s, n)
 }
 
-/// The difference of the means of `a` and `b` with its standard error, as a table cell.
-fn effect(a: &[f64], b: &[f64]) -> String {
+/// The difference of the means of the finite values of `a` and `b`, with its standard error
+/// `sqrt(s_a^2/n_a + s_b^2/n_b)` where both have two values or more; `None` where either has
+/// none.
+pub fn effect_value(a: &[f64], b: &[f64]) -> Option<(f64, Option<f64>)> {
     let ((ma, sa, na), (mb, sb, nb)) = (mean_spread(a), mean_spread(b));
     if na == 0 || nb == 0 {
-        return "-".into();
+        return None;
     }
-    let d = ma - mb;
-    if na < 2 || nb < 2 {
-        return format!("{d:+.3}");
+    let se = (na >= 2 && nb >= 2).then(|| (sa * sa / na as f64 + sb * sb / nb as f64).sqrt());
+    Some((ma - mb, se))
+}
+
+/// The difference of the means of `a` and `b` with its standard error, as a table cell.
+fn effect(a: &[f64], b: &[f64]) -> String {
+    match effect_value(a, b) {
+        None => "-".into(),
+        Some((d, None)) => format!("{d:+.3}"),
+        Some((d, Some(se))) => {
+            let mark = if d.abs() > 2.0 * se { " *" } else { "" };
+            format!("{d:+.3} +- {se:.3}{mark}")
+        }
     }
-    let se = (sa * sa / na as f64 + sb * sb / nb as f64).sqrt();
-    let mark = if d.abs() > 2.0 * se { " *" } else { "" };
-    format!("{d:+.3} +- {se:.3}{mark}")
 }
 
 fn fmt(x: f64) -> String {
@@ -201,6 +210,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
     }
     write_atomic(&out.join("comparison.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
 
+    let any_deposit = rows.iter().any(|r| r.deposit.is_ok());
     // Per variant: mean and spread over its seeds.
     let variants: Vec<&str> = file.variants.iter().map(|v| v.name.as_str()).collect();
     let of = |v: &str| -> Vec<&RunRow> { rows.iter().filter(|r| r.variant == v).collect() };
@@ -307,7 +317,20 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
         md += &format!("\n## Notes\n\n{}\n", notes.join("\n"));
     }
     md += "\n## Figures\n\n![deposit](comparison-deposit.png)\n![angles](comparison-angles.png)\n\
-           ![dissipation](comparison-dissipation.png)\n![spread](comparison-spread.png)\n";
+           ![dissipation](comparison-dissipation.png)\n![spread](comparison-spread.png)\n\
+           ![shares](comparison-shares.png)\n";
+    if any_deposit && variants.len() > 1 {
+        md += "![tornado](comparison-tornado.png)\n";
+    }
+    if any_deposit {
+        md += "![outlines](comparison-outlines.png)\n";
+    }
+    if runs
+        .iter()
+        .any(|r| out.join(&r.name).join("front.csv").is_file())
+    {
+        md += "![front](comparison-front.png)\n";
+    }
     write_atomic(&out.join("comparison.md"), md.as_bytes()).map_err(|e| e.to_string())?;
 
     // Plots: means as bars, every run as points.
@@ -328,7 +351,6 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
             .collect()
     };
     let io = |e: std::io::Error| e.to_string();
-    let any_deposit = rows.iter().any(|r| r.deposit.is_ok());
     if any_deposit {
         talus_plot::bars(
             &out.join("comparison-deposit.png"),
@@ -357,6 +379,39 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
         &groups(&mech_refs, &share),
     )
     .map_err(io)?;
+    talus_plot::stacked_bars(
+        &out.join("comparison-shares.png"),
+        &talus_plot::Axes::new(
+            "Energy shares, mean over seeds",
+            "Variant",
+            "Share of the dissipation (%)",
+        ),
+        &cats,
+        &groups(&mech_refs, &share),
+    )
+    .map_err(io)?;
+    // The study figures: effects on L and R, outlines and front of each variant's first run.
+    if any_deposit && variants.len() > 1 {
+        let values =
+            |v: &str, k: &str| -> Vec<f64> { of(v).into_iter().map(|r| dep(r, k)).collect() };
+        let effects = crate::study::tornado_effects(&variants, &values);
+        crate::study::write_tornado(out, variants[0], &effects)?;
+    }
+    let firsts: Vec<(String, std::path::PathBuf)> = variants
+        .iter()
+        .filter_map(|v| {
+            let r = runs.iter().find(|r| r.variant == *v)?;
+            Some((v.to_string(), out.join(&r.name)))
+        })
+        .collect();
+    let firsts: Vec<(String, &Path)> = firsts
+        .iter()
+        .map(|(v, d)| (v.clone(), d.as_path()))
+        .collect();
+    if any_deposit {
+        crate::study::write_outlines(out, &firsts)?;
+    }
+    crate::study::write_front(out, &firsts)?;
     // Spread: every run's value, at x = variant index (+ a small offset per seed).
     let (keys, f, label): (Vec<&str>, &Metric, &str) = if any_deposit {
         (DEPOSIT_KEYS[..5].to_vec(), &dep, "Length (cm)")

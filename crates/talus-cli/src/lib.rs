@@ -7,6 +7,7 @@ pub mod compare;
 pub mod fabric;
 pub mod run;
 pub mod runlock;
+pub mod study;
 pub mod sweep;
 pub mod threads;
 pub mod view;

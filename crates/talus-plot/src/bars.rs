@@ -56,6 +56,7 @@ pub(crate) fn bars(
         y,
         right: 0.0,
         x_ticks: XTicks::Categories(categories),
+        y_names: None,
     };
     Ok(chart::with_legend(spec, &entries, |c, f| {
         let p = f.plot;

@@ -61,6 +61,8 @@ pub(crate) struct Spec<'a> {
     /// Room to keep right of the plot area (legend, colour bar), pixels; 0 for none.
     pub right: f64,
     pub x_ticks: XTicks<'a>,
+    /// Names along the y axis instead of numbers: name `i` at `n - i - 0.5`, the first on top.
+    pub y_names: Option<&'a [String]>,
 }
 
 /// A figure's layout: its size, the plot area, the scales and the ticks.
@@ -143,7 +145,17 @@ pub(crate) fn layout(spec: &Spec) -> Frame {
     let (w, h) = (spec.width as f64, spec.height as f64);
     let top = top_margin(spec.axes).round();
     let bottom = (h - bottom_margin(spec.axes)).round();
-    let y_ticks = y_ticks(spec.y, bottom - top);
+    let y_ticks = match spec.y_names {
+        None => y_ticks(spec.y, bottom - top),
+        Some(names) => {
+            let n = names.len() as f64;
+            names
+                .iter()
+                .enumerate()
+                .map(|(i, name)| (n - i as f64 - 0.5, name.clone()))
+                .collect()
+        }
+    };
     let left = left_margin(spec.axes, widest(&y_ticks, TICK_SIZE));
     let right = if spec.right > 0.0 { spec.right } else { 26.0 };
     let plot = Rect::new(left.round(), top, (w - right).round(), bottom);

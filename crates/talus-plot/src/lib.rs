@@ -27,6 +27,7 @@ mod map;
 mod range;
 mod text;
 mod ticks;
+mod tornado;
 mod xy;
 
 use std::io;
@@ -162,6 +163,46 @@ pub fn bars(
     groups: &[(String, Vec<f64>)],
 ) -> io::Result<()> {
     bars::bars(axes, categories, groups)?.write_png(path)
+}
+
+/// Tornado chart: one row per name in `rows` (the first on top), each with one horizontal bar
+/// per group from zero to its value and an error bar of the given half-width across the
+/// bar's end (e.g. the effect of each variant of a study on two measures, +- twice its
+/// standard error).
+///
+/// Each group is (name for the legend, one (value, half-width) per row); a non-finite value
+/// leaves its bar out, a non-finite or zero half-width its error bar. The x range spans every
+/// bar and error bar and zero unless `axes.x_range` is given; `axes.y_range` is not used.
+/// Errors: a group whose number of values differs from the number of rows (`InvalidInput`),
+/// a bad x range, and those of writing the file.
+pub fn tornado(
+    path: &Path,
+    axes: &Axes,
+    rows: &[String],
+    groups: &[(String, Vec<(f64, f64)>)],
+) -> io::Result<()> {
+    tornado::tornado(axes, rows, groups)?.write_png(path)
+}
+
+/// Stacked bar chart: one bar per category, made of one segment per layer stacked from the
+/// bottom in order (e.g. the shares of the dissipation per variant, summing to 100 %).
+///
+/// Each layer is (name for the legend, one value per category); values that are not finite
+/// and positive are left out. Errors: a layer whose number of values differs from the number
+/// of categories (`InvalidInput`), a bad y range, and those of writing the file.
+pub fn stacked_bars(
+    path: &Path,
+    axes: &Axes,
+    categories: &[String],
+    layers: &[(String, Vec<f64>)],
+) -> io::Result<()> {
+    tornado::stacked_bars(axes, categories, layers)?.write_png(path)
+}
+
+/// Several line charts (as [`lines`]) one above the other in one figure, e.g. the plan view
+/// and the side view of deposits. Errors as for [`lines`], for any panel.
+pub fn lines_panels(path: &Path, panels: &[(Axes, Vec<Series>)]) -> io::Result<()> {
+    tornado::panels(panels)?.write_png(path)
 }
 
 /// Heat map of values[iy][ix] at xs[ix], ys[iy] with a colour bar (e.g. an error surface over two parameters; NaN cells drawn grey); `log_color` for a log colour scale.

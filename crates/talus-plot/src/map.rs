@@ -272,6 +272,7 @@ pub(crate) fn heatmap(
         y,
         right: bar.room(),
         x_ticks: XTicks::Numbers,
+        y_names: None,
     };
     let frame = chart::layout(&spec);
     let mut c = Canvas::new(w, h);
@@ -364,6 +365,7 @@ pub(crate) fn polygons(
         y,
         right: bar.room(),
         x_ticks: XTicks::Numbers,
+        y_names: None,
     };
     let mut frame = chart::layout(&spec);
     // Whole pixels may have shifted the plot area a little: make the scales exactly equal.

@@ -61,6 +61,7 @@ pub(crate) fn lines(axes: &Axes, series: &[Series]) -> io::Result<Canvas> {
         y,
         right: 0.0,
         x_ticks: XTicks::Numbers,
+        y_names: None,
     };
     Ok(chart::with_legend(spec, &entries, |c, f| {
         for (i, s) in series.iter().enumerate() {
@@ -243,6 +244,7 @@ pub(crate) fn stacked(axes: &Axes, series: &[Series]) -> io::Result<Canvas> {
         y,
         right: 0.0,
         x_ticks: XTicks::Numbers,
+        y_names: None,
     };
     Ok(chart::with_legend(spec, &entries, |c, f| {
         let px = |x: f64, y: f64| (f.x.map(x), f.y.map(y));
