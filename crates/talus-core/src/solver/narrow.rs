@@ -102,7 +102,9 @@ pub(crate) fn evaluate_chunk(
             moved = 0.0;
         }
         let (d, depth) = eval_pair(pair, block, ctx, moved);
-        deepest = deepest.max(depth);
+        if depth > deepest {
+            deepest = depth;
+        }
         let e = &mut energy[pair.class as usize];
         e[0] += d[0];
         e[1] += d[1];
@@ -191,9 +193,6 @@ fn eval_pair(
     // Curvature radii of the features: the sweeping radius for a vertex or an edge, none
     // (infinite) for a face.
     let swept = [shi.radius(), shj.radius()];
-    // Two cores of radius 0 cannot overlap: no fraction to watch.
-    let reach = swept[0] + swept[1];
-    let per_reach = if reach > 0.0 { 1.0 / reach } else { 0.0 };
     let rel_angvel = bi.angvel - bj.angvel;
     // The pair's rotational inertia, for a law with moments only (smallest principal moments).
     let rotational_inertia = if entry.moment {
@@ -278,7 +277,10 @@ fn eval_pair(
                     branches: [g.point - bi.pos, g.point - bj.pos],
                     rotational_inertia,
                 };
-                deepest = deepest.max(g.overlap * per_reach);
+                // A plain comparison (no NaN handling: a NaN overlap is the watchdog's too).
+                if g.overlap > deepest {
+                    deepest = g.overlap;
+                }
                 let r = entry.law.respond(&kin, &mut slot.state);
                 slot.set_flags(true, false);
                 slot.point = g.point;
@@ -334,5 +336,12 @@ fn eval_pair(
     block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
-    (dissipated, deepest)
+                                  // As a fraction of the overlap at which the cores meet, the sum of the radii (an overlap is
+                                  // at most that sum, so it is not zero where an overlap is positive).
+    let depth = if deepest > 0.0 {
+        deepest / (swept[0] + swept[1])
+    } else {
+        0.0
+    };
+    (dissipated, depth)
 }
