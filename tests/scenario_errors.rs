@@ -80,6 +80,12 @@ fn impossible_values_are_refused_with_the_reason() {
         ),
         ("dt: 1e-5", "dt: 1e-3", "dt", "above the critical step"),
         (
+            "dt: 1e-5,",
+            "dt: 1e-5, watchdog: (overlap_fraction: 1.0),",
+            "overlap",
+            "watchdog.overlap_fraction: must be below 1",
+        ),
+        (
             "density: 1700.0",
             "density: -1700.0",
             "density",

@@ -188,6 +188,19 @@ impl Loaded {
             ),
             ("energy_error", d.energy_error, &mut w.energy_error),
         ] {
+            // An overlap never reaches the sum of the radii (the contact is lost where the cores
+            // meet): a fraction of 1 or more could never trip.
+            if field == "overlap_fraction" && value.is_some_and(|x| x >= 1.0) {
+                return Err(self.err(
+                    format!("watchdog.{field}"),
+                    &["watchdog", field],
+                    format!(
+                        "must be below 1 (of the sum of the two sweeping radii, where the cores \
+                         meet and the contact is lost), got {}",
+                        value.unwrap_or_default()
+                    ),
+                ));
+            }
             if let Some(x) = value {
                 if !(x > 0.0 && x.is_finite()) {
                     return Err(self.err(
