@@ -41,7 +41,11 @@ fn run(path: &Path) -> (i32, String, PathBuf) {
 
 /// No output file holds a NaN or an infinity (as CSV writes them), and every checkpoint reads
 /// back (its reader refuses the `null` JSON writes for them).
-fn nothing_non_finite(out: &Path) {
+/// No file of a stopped run holds a non-finite number, and its checkpoints read back; among them
+/// the state at the trip (`watchdog.json`) when the run took a step (a run refused before its
+/// first step keeps none: its state is the scenario's).
+fn nothing_non_finite(out: &Path, stepped: bool) {
+    let mut checkpoints = Vec::new();
     for e in std::fs::read_dir(out).into_iter().flatten().flatten() {
         let path = e.path();
         let text = std::fs::read_to_string(&path).unwrap_or_default();
@@ -50,8 +54,15 @@ fn nothing_non_finite(out: &Path) {
         }
         if text.contains("\"format\":\"talus-checkpoint\"") {
             talus_scenario::checkpoint::read(&path).expect("a checkpoint that reads back");
+            checkpoints.push(e.file_name().to_string_lossy().into_owned());
         }
     }
+    assert_eq!(
+        checkpoints.iter().any(|n| n == "watchdog.json"),
+        stepped,
+        "the state at the trip in {}: {checkpoints:?}",
+        out.display()
+    );
 }
 
 const BRICK_AT: &str = "position: (0.0, 0.055, 0.0)";
@@ -74,7 +85,7 @@ fn a_brick_too_fast_for_the_margin_is_stopped_before_the_first_step() {
         "{err}"
     );
     assert!(err.contains("before the first step"), "{err}");
-    nothing_non_finite(&out);
+    nothing_non_finite(&out, false);
 }
 
 #[test]
@@ -142,7 +153,7 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     );
     let snap = talus_scenario::checkpoint::read(&out.join("watchdog.json")).expect("readable");
     assert!(snap.time > 0.0);
-    nothing_non_finite(&out);
+    nothing_non_finite(&out, true);
     // Warned instead of stopped when the scenario says so: the run goes to its end.
     let path = edited(
         "brick-drop.ron",
@@ -226,7 +237,7 @@ fn a_brick_becoming_too_fast_is_stopped_at_that_step_before_it_passes_the_board(
         good.time, 0.0,
         "no output time before the trip: the start state"
     );
-    nothing_non_finite(&out);
+    nothing_non_finite(&out, true);
 }
 
 #[test]
