@@ -77,7 +77,8 @@ pub struct SweepOptions {
     pub out: Option<PathBuf>,
     /// Only write one standalone scenario per run into this folder, and `runs.txt`.
     pub emit: Option<PathBuf>,
-    /// Do not run: compare the run folders already in the output folder.
+    /// Do not run: compare the run folders already in the output folder (those finished, when
+    /// some are not).
     pub collect: bool,
     /// Concurrent runs (0: one per core, at most the number of runs).
     pub jobs: usize,
@@ -569,6 +570,31 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
         if !errors.is_empty() {
             return Err(errors.join("; "));
         }
+    }
+    // Collecting a sweep still running (a study across sessions): the finished runs only, the
+    // others named, so that partial results can be looked at and kept.
+    let finished: Vec<RunSpec> = runs
+        .iter()
+        .filter(|r| out.join(&r.name).join("summary.json").is_file())
+        .cloned()
+        .collect();
+    if opts.collect && finished.len() < runs.len() {
+        let missing: Vec<&str> = runs
+            .iter()
+            .filter(|r| !finished.iter().any(|f| f.name == r.name))
+            .map(|r| r.name.as_str())
+            .collect();
+        eprintln!(
+            "talus sweep: comparing the {} finished runs of {}; not finished: {}",
+            finished.len(),
+            runs.len(),
+            missing.join(", ")
+        );
+        if finished.is_empty() {
+            return Err(format!("no run of {} has finished yet", out.display()));
+        }
+        compare(&file, &finished, &out)?;
+        return Ok(out);
     }
     compare(&file, &runs, &out)?;
     Ok(out)
