@@ -65,6 +65,9 @@ struct Summary {
     slope_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     top_point_m: Option<[f64; 2]>,
+    /// The families of blocks: the laws asked for and what was drawn (docs/geometry.md).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    families: Vec<talus_scenario::family::FamilySummary>,
 }
 
 /// The fill of the prepared packing (see `talus_core::packing`), under the preparation's gravity.
@@ -495,7 +498,8 @@ fn run_in(
         }
         built.sim.restart_clock();
         let gravity = loaded.preparation_gravity().map_err(|e| e.to_string())?;
-        packing = measure_packing(&built.sim, gravity);
+        let densities: Vec<Option<f64>> = s.materials.iter().map(|m| m.density).collect();
+        packing = measure_packing(&built.sim, gravity, &densities);
         // The preparation kept every support; the run removes them as the scenario says.
         for sup in &s.supports {
             built.sim.set_removal_time(&sup.name, sup.removed_at);
@@ -544,6 +548,7 @@ fn run_in(
         packing,
         slope_deg,
         top_point_m,
+        families: std::mem::take(&mut built.families),
     };
     checkpoint::write(&out_dir.join("final.json"), &built.sim.snapshot())?;
     let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
@@ -576,14 +581,22 @@ fn run_in(
 }
 
 /// Measures and prints the fill of the packing in `sim`, settled under `gravity` (m/s^2).
-fn measure_packing(sim: &Simulation, g: talus_core::Vector) -> Option<PackingSummary> {
+/// `densities`: each material's density (kg/m^3), by index: a body's volume is its mass over it.
+fn measure_packing(
+    sim: &Simulation,
+    g: talus_core::Vector,
+    densities: &[Option<f64>],
+) -> Option<PackingSummary> {
     let world = sim.world();
     let mut q = world.query::<(&talus_core::ShapeRef, &talus_core::Inertia)>();
-    let (shape, mass) = q
-        .iter()
-        .fold((None, 0.0), |(_, m), (s, i)| (Some(*s), m + i.mass));
-    let column = 2.0 * sim.shape(shape?).bounding_radius();
-    let fill = talus_core::packing::measure(sim, g, column)?;
+    // Columns as wide as the largest body (bodies of a family differ in size).
+    let (reach, mass) = q.iter().fold((None::<f64>, 0.0), |(r, m), (s, i)| {
+        let b = sim.shape(*s).bounding_radius();
+        (Some(r.map_or(b, |r| r.max(b))), m + i.mass)
+    });
+    let column = 2.0 * reach?;
+    let density = |m: u16| densities.get(m as usize).copied().flatten();
+    let fill = talus_core::packing::measure_with(sim, g, column, Some(&density))?;
     let p = PackingSummary {
         bulk_l: fill.bulk_volume * 1e3,
         level_m: fill.level,

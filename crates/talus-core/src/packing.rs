@@ -37,6 +37,18 @@ pub struct PackingFill {
 /// Measures the fill of the free bodies of `sim` settled under `gravity` (any non-zero vector,
 /// m/s^2), with square columns of side `column` (m). `None` without free bodies.
 pub fn measure(sim: &Simulation, gravity: Vector, column: Real) -> Option<PackingFill> {
+    measure_with(sim, gravity, column, None)
+}
+
+/// As [`measure`], with each free body's volume (m^3) from `density(material)` (kg/m^3) and
+/// its mass where given (bodies of a family have one shape each, which the integration per
+/// shape of [`measure`] would repeat for every body).
+pub fn measure_with(
+    sim: &Simulation,
+    gravity: Vector,
+    column: Real,
+    density: Option<&dyn Fn(u16) -> Option<Real>>,
+) -> Option<PackingFill> {
     let up = -gravity.try_normalize(0.0)?;
     let helper = if up.x.abs() < 0.9 {
         Vector::x()
@@ -55,11 +67,17 @@ pub fn measure(sim: &Simulation, gravity: Vector, column: Real) -> Option<Packin
     let mut centres = Vec::new();
     let mut solid = 0.0;
     let world = sim.world();
-    for (pose, shape, _) in world.query::<(&Pose, &ShapeRef, &Inertia)>().iter() {
+    for (pose, shape, inertia, material) in world
+        .query::<(&Pose, &ShapeRef, &Inertia, &crate::Material)>()
+        .iter()
+    {
         let sh = sim.shape(*shape);
-        let v = *volumes
-            .entry(shape.0)
-            .or_insert_with(|| MassProperties::integrate(sh, 1.0, 128).volume);
+        let v = match density.and_then(|d| d(material.0)) {
+            Some(rho) => inertia.mass / rho,
+            None => *volumes
+                .entry(shape.0)
+                .or_insert_with(|| MassProperties::integrate(sh, 1.0, 128).volume),
+        };
         solid += v;
         size = size.max(sh.bounding_radius());
         let r = sh.radius();

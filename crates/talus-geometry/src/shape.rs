@@ -306,6 +306,18 @@ impl SpheroPolyhedron {
         s
     }
 
+    /// The same shape scaled by `factor` (> 0) about the local origin, its sweeping radius too:
+    /// a similar solid (normals unchanged; lengths times `factor`, volume times its cube).
+    pub fn scaled(&self, factor: Real) -> Self {
+        let mut s = self.clone();
+        for v in &mut s.vertices {
+            *v *= factor;
+        }
+        s.radius *= factor;
+        s.core_box = core_box(&s.vertices);
+        s
+    }
+
     /// Core vertices in the local frame (m).
     pub fn vertices(&self) -> &[Vector] {
         &self.vertices

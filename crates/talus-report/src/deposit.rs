@@ -3,9 +3,12 @@
 //! Geometry (physics.md): X along the flow with X = 0 at the hinge, Y up, Z lateral; the
 //! horizontal board is Y = 0 for X >= 0, the slope Y = -X tan(slope) for X <= 0.
 //!
-//! Deposit criterion: two bricks are linked when their centres are closer than `link_m`; the
-//! deposit is the largest connected set of linked bricks, together with any other connected set
-//! holding at least `min_cluster_fraction` of all bricks (a second large lobe is deposit too).
+//! Deposit criterion: two bricks are linked when their centres are closer than `link_m`, or
+//! than the sum of their bounding radii (blocks of a family larger than a brick touch with
+//! centres farther apart than `link_m`); the deposit is the largest connected set of linked
+//! bricks by mass, together with any other connected set holding at least
+//! `min_cluster_fraction` of the total mass (a second large lobe is deposit too). Every measure
+//! weighs bodies by their mass (their volume, for one material), never by their count.
 //! Every other brick bounced away from the continuous mass and is left out. With the default
 //! 0.05 m (a brick is 31 mm long; two touching bricks have centres at most 35.4 mm apart, twice
 //! the half-diagonal), a brick is part of the deposit when it lies within about half a brick
@@ -32,6 +35,9 @@ pub struct Brick {
     pub core: Vec<[f64; 3]>,
     /// Mass (kg).
     pub mass: f64,
+    /// Radius of the bounding sphere about the centre (m): the farthest core vertex plus the
+    /// rounding radius.
+    pub reach: f64,
 }
 
 impl Brick {
@@ -59,6 +65,16 @@ pub fn bricks(rows: &[FrameRow], shapes: &ShapesFile) -> Result<Vec<Brick>, Stri
                 max[d] = max[d].max(v[d] + shape.radius);
             }
         }
+        let reach = core
+            .iter()
+            .map(|v| {
+                (0..3)
+                    .map(|d| (v[d] - r.position[d]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+            + shape.radius;
         out.push(Brick {
             id: r.id,
             centre: r.position,
@@ -67,6 +83,7 @@ pub fn bricks(rows: &[FrameRow], shapes: &ShapesFile) -> Result<Vec<Brick>, Stri
             max,
             core,
             mass,
+            reach,
         });
     }
     out.sort_by_key(|b| b.id);
@@ -120,7 +137,16 @@ impl DepositCriterion {
 /// Connected-set label of each point, two points being linked when closer than `link` (m);
 /// labels are 0, 1, ... in the order of each set's first point.
 pub fn components(points: &[[f64; 3]], link: f64) -> Vec<usize> {
+    components_of(points, &vec![0.0; points.len()], link)
+}
+
+/// As [`components`], two points `i` and `j` being linked also when closer than
+/// `reach[i] + reach[j]` (m): bodies whose bounding spheres overlap.
+pub fn components_of(points: &[[f64; 3]], reach: &[f64], link: f64) -> Vec<usize> {
     let n = points.len();
+    let widest = reach.iter().copied().fold(0.0, f64::max);
+    // Grid cells as wide as the longest possible link, so that neighbours are one cell apart.
+    let cell = link.max(2.0 * widest);
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut i: usize) -> usize {
         while p[i] != i {
@@ -131,16 +157,15 @@ pub fn components(points: &[[f64; 3]], link: f64) -> Vec<usize> {
     }
     let key = |p: &[f64; 3]| {
         [
-            (p[0] / link).floor() as i64,
-            (p[1] / link).floor() as i64,
-            (p[2] / link).floor() as i64,
+            (p[0] / cell).floor() as i64,
+            (p[1] / cell).floor() as i64,
+            (p[2] / cell).floor() as i64,
         ]
     };
     let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
     for (i, p) in points.iter().enumerate() {
         cells.entry(key(p)).or_default().push(i);
     }
-    let link2 = link * link;
     for (i, p) in points.iter().enumerate() {
         let c = key(p);
         for dx in -1..=1 {
@@ -156,7 +181,8 @@ pub fn components(points: &[[f64; 3]], link: f64) -> Vec<usize> {
                         let q = &points[j];
                         let d2 =
                             (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-                        if d2 < link2 {
+                        let l = link.max(reach[i] + reach[j]);
+                        if d2 < l * l {
                             let (a, b) = (find(&mut parent, i), find(&mut parent, j));
                             if a != b {
                                 parent[a.max(b)] = a.min(b);
@@ -177,22 +203,46 @@ pub fn components(points: &[[f64; 3]], link: f64) -> Vec<usize> {
     label
 }
 
-/// Whether each brick (by its centre) belongs to the deposit under `criterion`.
+/// Whether each brick (by its centre) belongs to the deposit under `criterion`, every brick
+/// of the same mass and size (see [`select_bodies`]).
 pub fn select(centres: &[[f64; 3]], criterion: &DepositCriterion) -> Vec<bool> {
+    let n = centres.len();
+    select_weighted(centres, &vec![1.0; n], &vec![0.0; n], criterion)
+}
+
+/// Whether each body belongs to the deposit under `criterion`: sets weighed by mass, bodies
+/// linked by their bounding spheres too.
+pub fn select_bodies(bricks: &[Brick], criterion: &DepositCriterion) -> Vec<bool> {
+    let centres: Vec<[f64; 3]> = bricks.iter().map(|b| b.centre).collect();
+    let masses: Vec<f64> = bricks.iter().map(|b| b.mass).collect();
+    let reach: Vec<f64> = bricks.iter().map(|b| b.reach).collect();
+    select_weighted(&centres, &masses, &reach, criterion)
+}
+
+/// Whether each body (centre, mass in kg, bounding radius in m) belongs to the deposit under
+/// `criterion`: the connected set of the largest mass, and every set holding at least
+/// `min_cluster_fraction` of the total mass.
+pub fn select_weighted(
+    centres: &[[f64; 3]],
+    masses: &[f64],
+    reach: &[f64],
+    criterion: &DepositCriterion,
+) -> Vec<bool> {
     if centres.is_empty() {
         return Vec::new();
     }
-    let label = components(centres, criterion.link_m);
+    let label = components_of(centres, reach, criterion.link_m);
     let sets = label.iter().max().map_or(0, |m| m + 1);
-    let mut size = vec![0usize; sets];
-    for &l in &label {
-        size[l] += 1;
+    let mut mass = vec![0.0; sets];
+    for (&l, &m) in label.iter().zip(masses) {
+        mass[l] += m;
     }
-    let largest = size.iter().copied().max().unwrap_or(0);
-    let floor = criterion.min_cluster_fraction * centres.len() as f64;
+    // The first set of the largest mass (ties: the one met first).
+    let heaviest = (0..sets).fold(0, |best, k| if mass[k] > mass[best] { k } else { best });
+    let floor = criterion.min_cluster_fraction * mass.iter().sum::<f64>();
     label
         .iter()
-        .map(|&l| size[l] == largest || size[l] as f64 >= floor)
+        .map(|&l| l == heaviest || mass[l] >= floor)
         .collect()
 }
 
@@ -238,6 +288,10 @@ pub struct Deposit {
     pub bricks_kept: usize,
     /// Bricks left out: bounced away from the continuous mass.
     pub bricks_excluded: usize,
+    /// Mass of the deposit (kg).
+    pub mass_kept_kg: f64,
+    /// Mass left out (kg).
+    pub mass_excluded_kg: f64,
 }
 
 /// The keys of Table 2's measures, in the table's order (the names in `deposit.json`).
@@ -329,6 +383,8 @@ pub fn measure(
         top_point_m: top,
         bricks_kept: n_kept,
         bricks_excluded: kept.len() - n_kept,
+        mass_kept_kg: m,
+        mass_excluded_kg: last.iter().map(|b| b.mass).sum::<f64>() - m,
     })
 }
 

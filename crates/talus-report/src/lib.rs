@@ -201,8 +201,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
     let (first, last) = (&frames[0], &frames[frames.len() - 1]);
     let initial = frame_bricks(&first.path, &shapes)?;
     let fin = frame_bricks(&last.path, &shapes)?;
-    let centres: Vec<[f64; 3]> = fin.iter().map(|b| b.centre).collect();
-    let kept = deposit::select(&centres, &opts.criterion);
+    let kept = deposit::select_bodies(&fin, &opts.criterion);
     let dep = deposit::measure(&initial, &fin, &kept, opts.top_point, opts.slope_deg)?;
 
     let dep_file = DepositFile {
@@ -360,7 +359,7 @@ pub fn report_with(run_dir: &Path, opts: &ReportOptions) -> Result<ReportSummary
             link_m: link,
             ..opts.criterion
         };
-        let k = deposit::select(&centres, &c);
+        let k = deposit::select_bodies(&fin, &c);
         if let Ok(d) = deposit::measure(&initial, &fin, &k, opts.top_point, opts.slope_deg) {
             sensitivity.push((link, d));
         }
@@ -839,5 +838,7 @@ fn pick_frames(times: &[f64], interval: f64) -> Vec<usize> {
     v
 }
 
+#[cfg(test)]
+mod deposit_weights;
 #[cfg(test)]
 mod tests;

@@ -6,6 +6,7 @@
 //! its domain) from the place of the offending entry in the text.
 
 pub mod checkpoint;
+pub mod family;
 pub mod meshfile;
 pub mod rng;
 pub mod ronedit;
@@ -78,7 +79,10 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
 pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let scenario: Scenario = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME
+                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+        )
         .from_str(text)
         .map_err(|e| ScenarioError {
             file: file.to_path_buf(),
@@ -125,6 +129,8 @@ pub struct Built {
     pub critical_dt: Option<Real>,
     /// The watchdog's settings.
     pub watchdog: talus_core::watchdog::WatchdogSettings,
+    /// The families of blocks: their laws and what was drawn (for `summary.json`).
+    pub families: Vec<family::FamilySummary>,
 }
 
 impl Loaded {
@@ -441,6 +447,7 @@ impl Loaded {
         let mut free: HashMap<(String, u16), (talus_core::ShapeRef, MassProperties)> =
             HashMap::new();
         let mut free_materials = Vec::new();
+        let mut families = Vec::new();
         for (k, def) in s.bodies.iter().enumerate() {
             let entry = format!("bodies[{k}]");
             let (shape_name, material_name) = match def {
@@ -450,6 +457,32 @@ impl Loaded {
                 | BodiesDef::Lattice {
                     shape, material, ..
                 } => (shape, material),
+                BodiesDef::Family(f) => {
+                    let at = ["bodies", "Family(", "material"];
+                    let m = material(&f.material, format!("{entry}.material"), &at)?;
+                    let density = s.materials[m as usize].density.ok_or_else(|| {
+                        self.err(
+                            entry.clone(),
+                            &["materials", &quoted(&f.material)],
+                            format!(
+                                "material `{}` of free bodies needs a density (kg/m^3)",
+                                f.material
+                            ),
+                        )
+                    })?;
+                    families.push(self.spawn_family(
+                        &mut sim,
+                        k,
+                        families.len(),
+                        f,
+                        m,
+                        density,
+                        &tilted,
+                        &turn,
+                    )?);
+                    free_materials.extend(std::iter::repeat_n(m, f.count as usize));
+                    continue;
+                }
             };
             let at = ["bodies", &quoted(shape_name)];
             let m = material(material_name, entry.clone(), &at)?;
@@ -608,6 +641,7 @@ impl Loaded {
                         }
                     }
                 }
+                BodiesDef::Family(_) => unreachable!("families are placed above"),
             }
         }
 
@@ -758,6 +792,7 @@ impl Loaded {
             plan,
             critical_dt,
             watchdog,
+            families,
         })
     }
 }
@@ -766,7 +801,7 @@ fn quoted(s: &str) -> String {
     format!("\"{s}\"")
 }
 
-fn v3(a: Vec3) -> Vector {
+pub(crate) fn v3(a: Vec3) -> Vector {
     Vector::new(a[0], a[1], a[2])
 }
 

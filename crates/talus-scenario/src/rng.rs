@@ -29,6 +29,25 @@ impl SplitMix64 {
         (self.next_u64() >> 11) as Real / (1u64 << 53) as Real
     }
 
+    /// A standard normal number (mean 0, standard deviation 1), by the Box-Muller transform
+    /// (one draw of the pair; the other is not kept, so that each call uses two uniforms).
+    pub fn normal(&mut self) -> Real {
+        use std::f64::consts::TAU;
+        // 1 - u is in (0, 1]: its logarithm is finite.
+        let (u1, u2) = (1.0 - self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+    }
+
+    /// A unit vector uniformly distributed over the sphere (a uniform height and azimuth:
+    /// Archimedes' hat-box theorem).
+    pub fn unit_vector(&mut self) -> talus_core::Vector {
+        use std::f64::consts::TAU;
+        let z = 2.0 * self.uniform() - 1.0;
+        let phi = TAU * self.uniform();
+        let rho = (1.0 - z * z).max(0.0).sqrt();
+        talus_core::Vector::new(rho * phi.cos(), rho * phi.sin(), z)
+    }
+
     /// A rotation uniformly distributed over SO(3) (Shoemake 1992).
     pub fn rotation(&mut self) -> Rotation {
         use std::f64::consts::TAU;

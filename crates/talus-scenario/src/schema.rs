@@ -320,6 +320,8 @@ pub enum BodiesDef {
         #[serde(default)]
         velocity: Vec3,
     },
+    /// Blocks whose shapes and sizes are drawn from laws (crate::family, docs/geometry.md).
+    Family(crate::family::FamilyDef),
 }
 
 /// The contact law of one pair of materials: a registered law (a named composition of parts),

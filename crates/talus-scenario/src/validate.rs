@@ -195,6 +195,20 @@ pub fn check_numbers(s: &Scenario) -> Result<(), Problem> {
                     }
                 }
             }
+            BodiesDef::Family(_) => {}
+        }
+    }
+    let mut nth = 0;
+    for (k, def) in s.bodies.iter().enumerate() {
+        if let BodiesDef::Family(f) = def {
+            nth += 1;
+            if let Err((field, msg)) = f.check() {
+                let mut at = vec!["bodies"];
+                at.extend(std::iter::repeat_n("Family(", nth));
+                at.push(&field);
+                return err(format!("bodies[{k}].{field}"), &at, msg);
+            }
+            any = true;
         }
     }
     if !any {
@@ -231,6 +245,7 @@ pub fn body_count(s: &Scenario) -> u64 {
                 let sites = counts.iter().fold(1u64, |n, &c| n.saturating_mul(c as u64));
                 limit.map_or(sites, |l| sites.min(l as u64))
             }
+            BodiesDef::Family(f) => f.count as u64,
         })
         .fold(0u64, u64::saturating_add)
 }
@@ -247,14 +262,23 @@ pub fn machine_memory() -> Option<u64> {
 /// machine has, with the estimate; called before any body is allocated.
 pub fn check_size(s: &Scenario) -> Result<(), Problem> {
     let n = body_count(s);
-    let need = n.saturating_mul(BYTES_PER_BODY);
+    // A family's block has its own shape on top of its state.
+    let shapes = s
+        .bodies
+        .iter()
+        .map(|d| match d {
+            BodiesDef::Family(f) => (f.count as u64).saturating_mul(f.bytes_per_block()),
+            _ => 0,
+        })
+        .fold(0u64, u64::saturating_add);
+    let need = n.saturating_mul(BYTES_PER_BODY).saturating_add(shapes);
     let gb = |b: u64| b as f64 / 1e9;
     let msg = |why: String| {
         (
             "bodies".to_string(),
             vec!["bodies".to_string()],
             format!(
-                "{n} free bodies need about {:.1} GB ({BYTES_PER_BODY} bytes each), {why}",
+                "{n} free bodies need about {:.1} GB ({BYTES_PER_BODY} bytes each, and the shapes of families), {why}",
                 gb(need)
             ),
         )
