@@ -205,6 +205,33 @@ fn form(def: &FamilyDef, rng: &mut SplitMix64) -> Result<Form, String> {
     })
 }
 
+/// Families drawn last in this process, by their definition (`Debug` writes every number to
+/// the last bit): a run builds its preparation and then itself from one scenario, and the two
+/// draws are the same.
+static RECENT: std::sync::Mutex<Vec<(String, std::sync::Arc<Drawn>)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// How many drawn families [`draw_shared`] keeps.
+const RECENT_KEPT: usize = 4;
+
+/// As [`draw`], reusing the draw of an identical definition made recently in this process.
+pub fn draw_shared(def: &FamilyDef) -> Result<std::sync::Arc<Drawn>, String> {
+    let key = format!("{def:?}");
+    if let Ok(recent) = RECENT.lock() {
+        if let Some((_, d)) = recent.iter().find(|(k, _)| *k == key) {
+            return Ok(d.clone());
+        }
+    }
+    let d = std::sync::Arc::new(draw(def)?);
+    if let Ok(mut recent) = RECENT.lock() {
+        if recent.len() == RECENT_KEPT {
+            recent.remove(0);
+        }
+        recent.push((key, d.clone()));
+    }
+    Ok(d)
+}
+
 /// Draws the family: its forms, then every block's form, size and turn (the laws checked
 /// before, by [`FamilyDef::check`]).
 pub fn draw(def: &FamilyDef) -> Result<Drawn, String> {

@@ -17,7 +17,7 @@ mod draw;
 mod spawn;
 mod summary;
 
-pub use draw::{draw, Block, Drawn, Form};
+pub use draw::{draw, draw_shared, Block, Drawn, Form};
 pub use summary::{FamilySummary, Realised, Spread};
 
 use serde::{Deserialize, Serialize};

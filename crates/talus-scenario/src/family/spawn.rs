@@ -1,7 +1,7 @@
 //! Placing a drawn family in a simulation: one solver shape per block (a scaled copy of its
 //! form), its mass properties scaled from its form's, its centre of mass on a lattice site.
 
-use super::{draw, FamilyDef, FamilySummary};
+use super::{draw_shared, FamilyDef, FamilySummary};
 use crate::{rotation, v3, Loaded, ScenarioError};
 use talus_core::{Inertia, Pose, Real, Simulation, Vector, Velocity};
 
@@ -44,7 +44,7 @@ impl Loaded {
             ));
         }
         let frame = rotation(&def.frame).map_err(|e| fail("frame", e))?;
-        let drawn = draw(def).map_err(|e| fail("kind", e))?;
+        let drawn = draw_shared(def).map_err(|e| fail("kind", e))?;
 
         // No two blocks may overlap at the start: every spacing along an axis with more than
         // one site holds the largest block's bounding sphere.
