@@ -58,20 +58,6 @@ pub enum Law {
 }
 
 impl Law {
-    /// The smallest and largest values the law can give (the largest is infinite for an
-    /// untruncated log-normal).
-    pub fn bounds(&self) -> (f64, f64) {
-        match self {
-            Law::Fixed(x) => (*x, *x),
-            Law::Uniform { min, max } => (*min, *max),
-            Law::LogNormal { min, max, .. } => (min.unwrap_or(0.0), max.unwrap_or(f64::INFINITY)),
-            Law::List(v) => (
-                v.iter().copied().fold(f64::INFINITY, f64::min),
-                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            ),
-        }
-    }
-
     /// What is wrong with the law's parameters, if anything; `ratio`: a Zingg ratio, in (0, 1].
     pub fn check(&self, ratio: bool) -> Result<(), String> {
         let ok = |x: f64| x.is_finite() && x > 0.0 && (!ratio || x <= 1.0);
