@@ -3,7 +3,7 @@
 //! A sweep file (RON, see `docs/sweeps.md`) names a base scenario and lists variants, each a name
 //! plus edits: any field of the base by path (`set`), the contact law and parameters of
 //! material pairs, the seed of the pour
-//! (`random_orientation_seed` of every `Lattice`, `seed` of every `Random`), the duration. With `seeds: [...]` every
+//! (`random_orientation_seed` of every `Lattice`, `seed` of every `Random` and `Family`), the duration. With `seeds: [...]` every
 //! variant runs once per seed, so that the comparison gives a mean and a spread over packings.
 //!
 //! Runs share their preparation: for each distinct packing (seed, and the edits of pairs whose
@@ -231,7 +231,7 @@ fn changes_packing(root: &Node, path: &str, prep_contacts: &[&Node]) -> bool {
 
 /// The scenario `text` with its pour seeded by `seed`, after the variant's other edits (which
 /// may replace the base's generators): the k-th generator of `bodies` (a `Lattice`'s
-/// `random_orientation_seed`, a `Random`'s `seed`) gets seed + k 2^32, so that two generators
+/// `random_orientation_seed`, a `Random`'s or a `Family`'s `seed`) gets seed + k 2^32, so that two generators
 /// of one pour (the courses of a pile, say) draw apart, and no generator of one run draws
 /// another run's (seeds below 2^32). An error when there is no generator to seed.
 fn seeded(text: &str, seed: u64) -> Result<String, String> {
@@ -243,14 +243,16 @@ fn seeded(text: &str, seed: u64) -> Result<String, String> {
                 .iter()
                 .filter_map(|n| match n.name() {
                     Some("Lattice") => Some((n, "random_orientation_seed")),
-                    Some("Random") => Some((n, "seed")),
+                    Some("Random") | Some("Family") => Some((n, "seed")),
                     _ => None,
                 })
                 .collect()
         })
         .unwrap_or_default();
     if generators.is_empty() {
-        return Err("seeds are given but the scenario has no `Lattice` or `Random` bodies".into());
+        return Err(
+            "seeds are given but the scenario has no `Lattice`, `Random` or `Family` bodies".into(),
+        );
     }
     let mut e = Edits::default();
     for (k, (g, field)) in generators.iter().enumerate() {

@@ -6,6 +6,7 @@
 //! its domain) from the place of the offending entry in the text.
 
 pub mod checkpoint;
+pub mod family;
 pub mod meshfile;
 pub mod pour;
 pub mod rng;
@@ -79,7 +80,10 @@ pub fn load(path: &Path) -> Result<Loaded, ScenarioError> {
 pub fn parse(text: &str, file: &Path) -> Result<Loaded, ScenarioError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let scenario: Scenario = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME
+                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+        )
         .from_str(text)
         .map_err(|e| ScenarioError {
             file: file.to_path_buf(),
@@ -126,6 +130,8 @@ pub struct Built {
     pub critical_dt: Option<Real>,
     /// The watchdog's settings.
     pub watchdog: talus_core::watchdog::WatchdogSettings,
+    /// The families of blocks: their laws and what was drawn (for `summary.json`).
+    pub families: Vec<family::FamilySummary>,
 }
 
 impl Loaded {
@@ -479,6 +485,7 @@ impl Loaded {
         let mut free: HashMap<(String, u16), (talus_core::ShapeRef, MassProperties)> =
             HashMap::new();
         let mut free_materials = Vec::new();
+        let mut families = Vec::new();
         for (k, def) in s.bodies.iter().enumerate() {
             let entry = format!("bodies[{k}]");
             let (shape_name, material_name) = match def {
@@ -491,6 +498,32 @@ impl Loaded {
                 | BodiesDef::Random {
                     shape, material, ..
                 } => (shape, material),
+                BodiesDef::Family(f) => {
+                    let at = ["bodies", "Family(", "material"];
+                    let m = material(&f.material, format!("{entry}.material"), &at)?;
+                    let density = s.materials[m as usize].density.ok_or_else(|| {
+                        self.err(
+                            entry.clone(),
+                            &["materials", &quoted(&f.material)],
+                            format!(
+                                "material `{}` of free bodies needs a density (kg/m^3)",
+                                f.material
+                            ),
+                        )
+                    })?;
+                    families.push(self.spawn_family(
+                        &mut sim,
+                        k,
+                        families.len(),
+                        f,
+                        m,
+                        density,
+                        &tilted,
+                        &turn,
+                    )?);
+                    free_materials.extend(std::iter::repeat_n(m, f.count as usize));
+                    continue;
+                }
             };
             let at = ["bodies", &quoted(shape_name)];
             let m = material(material_name, entry.clone(), &at)?;
@@ -683,6 +716,7 @@ impl Loaded {
                         }
                     }
                 }
+                BodiesDef::Family(_) => unreachable!("families are placed above"),
             }
         }
 
@@ -836,6 +870,7 @@ impl Loaded {
             plan,
             critical_dt,
             watchdog,
+            families,
         })
     }
 }
@@ -844,7 +879,7 @@ fn quoted(s: &str) -> String {
     format!("\"{s}\"")
 }
 
-fn v3(a: Vec3) -> Vector {
+pub(crate) fn v3(a: Vec3) -> Vector {
     Vector::new(a[0], a[1], a[2])
 }
 
