@@ -308,6 +308,45 @@ fn shape_ron(s: &ShapeDef) -> String {
             points.iter().map(triple).collect::<Vec<_>>().join(", "),
             num(*radius)
         ),
+        ShapeDef::TriangleMesh {
+            file,
+            radius,
+            smooth_deg,
+        }
+        | ShapeDef::ElevationRaster {
+            file,
+            radius,
+            smooth_deg,
+        } => format!(
+            "{}(file: {file:?}, radius: {}{})",
+            if matches!(s, ShapeDef::TriangleMesh { .. }) {
+                "TriangleMesh"
+            } else {
+                "ElevationRaster"
+            },
+            num(*radius),
+            smooth_deg.map_or(String::new(), |d| format!(", smooth_deg: {}", num(d)))
+        ),
+        ShapeDef::UndulatedRaster {
+            length,
+            width,
+            cell,
+            amplitude,
+            wavelength,
+            along,
+            radius,
+            smooth_deg,
+        } => format!(
+            "UndulatedRaster(length: {}, width: {}, cell: {}, amplitude: {}, wavelength: {}, \
+             along: {along:?}, radius: {}{})",
+            num(*length),
+            num(*width),
+            num(*cell),
+            num(*amplitude),
+            num(*wavelength),
+            num(*radius),
+            smooth_deg.map_or(String::new(), |d| format!(", smooth_deg: {}", num(d)))
+        ),
         ShapeDef::Mesh { file, radius, hull } => {
             format!(
                 "Mesh(file: {file:?}, radius: {}, hull: {hull})",

@@ -184,7 +184,7 @@ pub fn check_against(snap: &Snapshot, sim: &Simulation) -> Result<(), String> {
         used.sort_unstable();
         used.dedup();
         used.iter()
-            .map(|&k| ShapeRecord::of(sim.shape(ShapeRef(k))))
+            .map(|&k| ShapeRecord::of(sim.shape(ShapeRef(k)), sim.terrain(ShapeRef(k))))
             .collect()
     };
     let mut used: Vec<u32> = snap.bodies.iter().map(|b| b.shape).collect();

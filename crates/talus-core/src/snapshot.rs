@@ -36,6 +36,28 @@ pub struct ShapeRecord {
     pub free_edges: Vec<[u32; 2]>,
     /// Sweeping radius (m).
     pub radius: Real,
+    /// For a terrain support, the smooth angle (rad) its triangles were built with (see
+    /// [`talus_geometry::terrain`]); its faces are then its triangles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terrain_smooth_angle: Option<Real>,
+}
+
+/// A shape rebuilt from its record: a block or board, or a terrain with its index.
+pub enum BuiltShape {
+    /// Any shape but a terrain.
+    Plain(SpheroPolyhedron),
+    /// A terrain.
+    Terrain(talus_geometry::Terrain),
+}
+
+impl BuiltShape {
+    /// The shape itself.
+    pub fn shape(&self) -> &SpheroPolyhedron {
+        match self {
+            BuiltShape::Plain(s) => s,
+            BuiltShape::Terrain(t) => &t.shape,
+        }
+    }
 }
 
 /// One body or support.
@@ -160,8 +182,9 @@ fn v3(a: &[Real; 3]) -> Vector {
 
 impl ShapeRecord {
     /// The record of a shape.
-    pub fn of(s: &SpheroPolyhedron) -> Self {
+    pub fn of(s: &SpheroPolyhedron, terrain: Option<&talus_geometry::TerrainIndex>) -> Self {
         ShapeRecord {
+            terrain_smooth_angle: terrain.map(|t| t.smooth_angle()),
             vertices: s.vertices().iter().map(a3).collect(),
             faces: (0..s.face_count()).map(|f| s.face(f).to_vec()).collect(),
             free_edges: (0..s.edges().len())
@@ -182,6 +205,23 @@ impl ShapeRecord {
         )
         .map_err(|e| e.to_string())
     }
+
+    /// The shape of a record, a terrain rebuilt with its index where the record is one.
+    pub fn build(&self) -> Result<BuiltShape, String> {
+        let Some(angle) = self.terrain_smooth_angle else {
+            return self.shape().map(BuiltShape::Plain);
+        };
+        let triangles = (self.faces.iter().enumerate())
+            .map(|(k, f)| {
+                <[u32; 3]>::try_from(f.as_slice())
+                    .map_err(|_| format!("terrain face {k} has {} corners, not 3", f.len()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let vertices = self.vertices.iter().map(v3).collect();
+        talus_geometry::Terrain::new(vertices, &triangles, self.radius, angle)
+            .map(BuiltShape::Terrain)
+            .map_err(|e| e.to_string())
+    }
 }
 
 impl Simulation {
@@ -189,7 +229,10 @@ impl Simulation {
     /// a restart from this snapshot does, so that both continue identically.
     pub fn snapshot(&mut self) -> Snapshot {
         let shapes = (0..self.shape_count())
-            .map(|k| ShapeRecord::of(self.shape(ShapeRef(k as u32))))
+            .map(|k| {
+                let s = ShapeRef(k as u32);
+                ShapeRecord::of(self.shape(s), self.terrain(s))
+            })
             .collect();
         self.solver_mut().invalidate_lists();
         let s = self.solver();
@@ -278,9 +321,9 @@ impl Simulation {
             return Err(format!("body id {} is given to two bodies", w[0]));
         }
         let shapes = (snap.shapes.iter().enumerate())
-            .map(|(k, s)| s.shape().map_err(|e| format!("shapes[{k}]: {e}")))
+            .map(|(k, s)| s.build().map_err(|e| format!("shapes[{k}]: {e}")))
             .collect::<Result<Vec<_>, _>>()?;
-        let shape_of = |b: u32| &shapes[snap.bodies[b as usize].shape as usize];
+        let shape_of = |b: u32| shapes[snap.bodies[b as usize].shape as usize].shape();
         for c in &snap.contacts {
             if c.i >= c.j || c.j >= snap.bodies.len() as u32 {
                 return Err(format!(
@@ -314,7 +357,10 @@ impl Simulation {
         self.clear_shapes();
         let base = self.shape_count() as u32;
         for shape in shapes {
-            self.add_shape(shape);
+            match shape {
+                BuiltShape::Plain(s) => self.add_shape(s),
+                BuiltShape::Terrain(t) => self.add_terrain(t),
+            };
         }
         for (b, &id) in snap.bodies.iter().zip(&ids) {
             let q = nalgebra::Quaternion::new(

@@ -20,6 +20,8 @@ use crate::posed::PosedShape;
 use crate::shape::NONE;
 use serde::{Deserialize, Serialize};
 
+pub use crate::listing::{candidates, CandidateScratch};
+
 /// Which pair of features a sub-contact joins: the first word names the feature of body `i`,
 /// the second that of body `j`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -106,7 +108,7 @@ const END_TOLERANCE: Real = 1e-9;
 /// Whether `local` (a point in the frame of `s`) lies over face `f` of `s`: on the inner side of
 /// every edge of the face, seen along its normal.
 #[inline]
-fn inside_face(local: &Vector, s: &PosedShape, f: usize) -> bool {
+pub(crate) fn inside_face(local: &Vector, s: &PosedShape, f: usize) -> bool {
     let shape = s.shape;
     let face = shape.face(f);
     let off = shape.face_offset(f);
@@ -118,7 +120,7 @@ fn inside_face(local: &Vector, s: &PosedShape, f: usize) -> bool {
 
 /// Height (m) of `local` (a point in the frame of `s`) above the plane of face `f`.
 #[inline]
-fn face_height(local: &Vector, s: &PosedShape, f: usize) -> Real {
+pub(crate) fn face_height(local: &Vector, s: &PosedShape, f: usize) -> Real {
     let shape = s.shape;
     (local - shape.vertices()[shape.face(f)[0] as usize]).dot(&shape.face_normals()[f])
 }
@@ -386,214 +388,6 @@ pub fn point_core_distance(p: &Vector, s: &PosedShape) -> Real {
         }
     }
     d
-}
-
-/// Reusable buffers for [`candidates`], so that the Verlet list's refreshes do not allocate.
-#[derive(Clone, Debug, Default)]
-pub struct CandidateScratch {
-    near_vi: Vec<u32>,
-    near_vj: Vec<u32>,
-    near_ei: Vec<u32>,
-    near_ej: Vec<u32>,
-    locals: Vec<Vector>,
-}
-
-/// Whether a point (world) lies within `reach` (m) of the core bounding box of `s`.
-#[inline]
-fn near_box(p: &Vector, s: &PosedShape, reach: Real) -> bool {
-    let (c, h) = s.shape.core_box();
-    let local = s.to_local(p) - c;
-    (0..3).all(|k| local[k].abs() <= h[k] + reach)
-}
-
-/// Whether segment `[a, b]` (world) passes within `reach` (m) of the core bounding box of `s`
-/// (slab clipping against the box expanded by `reach`: conservative).
-#[inline]
-fn segment_near_box(a: &Vector, b: &Vector, s: &PosedShape, reach: Real) -> bool {
-    let (c, h) = s.shape.core_box();
-    let la = s.to_local(a) - c;
-    let d = s.rotation.tr_mul(&(b - a));
-    let (mut t0, mut t1) = (0.0, 1.0);
-    for k in 0..3 {
-        let (lo, hi) = (-h[k] - reach, h[k] + reach);
-        if d[k].abs() < 1e-300 {
-            if la[k] < lo || la[k] > hi {
-                return false;
-            }
-        } else {
-            let (mut u, mut v) = ((lo - la[k]) / d[k], (hi - la[k]) / d[k]);
-            if u > v {
-                std::mem::swap(&mut u, &mut v);
-            }
-            t0 = Real::max(t0, u);
-            t1 = Real::min(t1, v);
-            if t0 > t1 {
-                return false;
-            }
-        }
-    }
-    true
-}
-
-/// Appends to `out` every feature pair of bodies `i` and `j` whose core features are closer than
-/// the sum of the radii plus `margin` (m): the sub-contacts that may become active while the two
-/// bodies move, relative to each other, by less than `margin`. Features far from the other
-/// core's bounding box are pruned first. Appended in [`Candidate`] order, each with its gap.
-pub fn candidates(
-    si: &PosedShape,
-    sj: &PosedShape,
-    margin: Real,
-    out: &mut Vec<Listed>,
-    scratch: &mut CandidateScratch,
-) {
-    let start = out.len();
-    let radii = si.shape.radius() + sj.shape.radius();
-    let reach = radii + margin;
-    let CandidateScratch {
-        near_vi,
-        near_vj,
-        near_ei,
-        near_ej,
-        locals,
-    } = scratch;
-    let near_vertices = |s: &PosedShape, other: &PosedShape, out: &mut Vec<u32>| {
-        out.clear();
-        out.extend(
-            (0..s.vertices.len() as u32)
-                .filter(|&v| near_box(&s.vertices[v as usize], other, reach)),
-        );
-    };
-    let near_edges = |s: &PosedShape, other: &PosedShape, out: &mut Vec<u32>| {
-        out.clear();
-        out.extend((0..s.shape.edges().len() as u32).filter(|&e| {
-            let [a, b] = s.shape.edges()[e as usize];
-            segment_near_box(
-                &s.vertices[a as usize],
-                &s.vertices[b as usize],
-                other,
-                reach,
-            )
-        }));
-    };
-    near_vertices(si, sj, near_vi);
-    near_vertices(sj, si, near_vj);
-    near_edges(si, sj, near_ei);
-    near_edges(sj, si, near_ej);
-    // `distance`: between the core features (m); listed if under `reach`.
-    let mut push = |kind, feature_i: u32, feature_j: u32, distance: Real| {
-        if distance < reach {
-            out.push(Listed {
-                candidate: Candidate {
-                    kind,
-                    feature_i,
-                    feature_j,
-                },
-                // f64 -> f32 rounds to nearest: one step down makes it a lower bound.
-                gap: ((distance - radii) as f32).next_down(),
-            })
-        }
-    };
-    let edge = |s: &PosedShape, e: u32| {
-        let [a, b] = s.shape.edges()[e as usize];
-        (s.vertices[a as usize], s.vertices[b as usize])
-    };
-    for &a in near_vi.iter() {
-        let pa = &si.vertices[a as usize];
-        for &b in near_vj.iter() {
-            push(
-                SubContactKind::VertexVertex,
-                a,
-                b,
-                (pa - sj.vertices[b as usize]).norm(),
-            );
-        }
-        for &e in near_ej.iter() {
-            let (p, q) = edge(sj, e);
-            push(
-                SubContactKind::VertexEdge,
-                a,
-                e,
-                point_segment_distance(pa, &p, &q),
-            );
-        }
-    }
-    for &e in near_ei.iter() {
-        let (p, q) = edge(si, e);
-        for &b in near_vj.iter() {
-            let d = point_segment_distance(&sj.vertices[b as usize], &p, &q);
-            push(SubContactKind::EdgeVertex, e, b, d);
-        }
-        for &f in near_ej.iter() {
-            let (r, t) = edge(sj, f);
-            push(
-                SubContactKind::EdgeEdge,
-                e,
-                f,
-                segment_segment_distance(&p, &q, &r, &t),
-            );
-        }
-    }
-    // Vertex-face: each near vertex brought once into the other body's frame; the cheap
-    // plane-distance test first.
-    let face_distance = |local: &Vector, s: &PosedShape, f: usize| {
-        if face_height(local, s, f).abs() < reach {
-            local_point_face_distance(local, s.shape, f)
-        } else {
-            Real::INFINITY
-        }
-    };
-    for &a in near_vi.iter() {
-        let local = sj.to_local(&si.vertices[a as usize]);
-        for f in 0..sj.shape.face_count() {
-            let d = face_distance(&local, sj, f);
-            push(SubContactKind::VertexFace, a, f as u32, d);
-        }
-    }
-    locals.clear();
-    locals.extend(
-        near_vj
-            .iter()
-            .map(|&b| si.to_local(&sj.vertices[b as usize])),
-    );
-    for f in 0..si.shape.face_count() {
-        for (&b, local) in near_vj.iter().zip(locals.iter()) {
-            let d = face_distance(local, si, f);
-            push(SubContactKind::FaceVertex, f as u32, b, d);
-        }
-    }
-    // The loops above interleave kinds (vertex-vertex and vertex-edge per vertex...): callers
-    // merge these lists with sorted histories.
-    out[start..].sort_unstable_by_key(|l| l.candidate);
-}
-
-/// Distance (m) from `local` (a point in the frame of `shape`) to face `f` (the closed polygon).
-fn local_point_face_distance(
-    local: &Vector,
-    shape: &crate::shape::SpheroPolyhedron,
-    f: usize,
-) -> Real {
-    let face = shape.face(f);
-    let lv = shape.vertices();
-    let off = shape.face_offset(f);
-    let en = shape.edge_normals();
-    if face
-        .iter()
-        .enumerate()
-        .all(|(k, &v)| (local - lv[v as usize]).dot(&en[off + k]) >= 0.0)
-    {
-        return (local - lv[face[0] as usize])
-            .dot(&shape.face_normals()[f])
-            .abs();
-    }
-    (0..face.len())
-        .map(|k| {
-            point_segment_distance(
-                local,
-                &lv[face[k] as usize],
-                &lv[face[(k + 1) % face.len()] as usize],
-            )
-        })
-        .fold(Real::INFINITY, Real::min)
 }
 
 /// Every active sub-contact between two posed shapes, found by testing all feature pairs near

@@ -7,12 +7,14 @@
 
 pub mod contact;
 pub mod hull;
+pub mod listing;
 pub mod mass;
 pub mod math;
 pub mod mesh;
 pub mod posed;
 pub mod shape;
 pub mod solid;
+pub mod terrain;
 
 pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubContactKind};
 pub use hull::{convex_hull, HullError};
@@ -21,3 +23,4 @@ pub use math::{Real, Rotation, Vector};
 pub use mesh::{mesh_block, MeshError};
 pub use posed::PosedShape;
 pub use shape::{ShapeError, SpheroPolyhedron};
+pub use terrain::{Terrain, TerrainError, TerrainIndex, TerrainScratch};

@@ -2,6 +2,7 @@
 
 use crate::math::{Real, Vector};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::fmt;
 
 /// Marks "no such feature" in the small fixed-size topology tables.
@@ -120,9 +121,12 @@ impl SpheroPolyhedron {
         let mut face_normals = Vec::new();
         let mut edges: Vec<[u32; 2]> = Vec::new();
         let mut edge_faces: Vec<[u32; 2]> = Vec::new();
+        // Edge of each vertex pair, so that a terrain of a million triangles is built in linear
+        // time; edges keep their order of first appearance.
+        let mut edge_of: HashMap<[u32; 2], usize> = HashMap::new();
         let mut add_edge = |a: u32, b: u32, face: u32, edges: &mut Vec<[u32; 2]>| {
             let key = [a.min(b), a.max(b)];
-            match edges.iter().position(|e| *e == key) {
+            match edge_of.get(&key).copied() {
                 Some(k) => {
                     if face != NONE {
                         let slot = &mut edge_faces[k];
@@ -134,6 +138,7 @@ impl SpheroPolyhedron {
                     }
                 }
                 None => {
+                    edge_of.insert(key, edges.len());
                     edges.push(key);
                     edge_faces.push([face, NONE]);
                 }
@@ -369,6 +374,13 @@ impl SpheroPolyhedron {
     /// Offset of face `f` in the flattened face table (see [`Self::face_corner_count`]).
     pub fn face_offset(&self, f: usize) -> usize {
         self.face_start[f] as usize
+    }
+    /// Replaces the normal of the plane bounding a face's region along one of its edges
+    /// (`corner`: index in the flattened face table): a terrain splits the space above a
+    /// smooth edge between its two triangles by their bisecting plane (see
+    /// [`crate::terrain`]). The plane must contain the edge.
+    pub(crate) fn set_edge_normal(&mut self, corner: usize, normal: Vector) {
+        self.edge_normals[corner] = normal;
     }
 }
 

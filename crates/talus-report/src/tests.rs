@@ -33,6 +33,7 @@ fn brick_shape() -> ShapeRecord {
         faces,
         free_edges: Vec::new(),
         radius: RADIUS,
+        terrain_smooth_angle: None,
     }
 }
 

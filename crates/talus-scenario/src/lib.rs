@@ -12,6 +12,7 @@ pub mod ronedit;
 pub mod ronkeys;
 pub mod ronpath;
 pub mod schema;
+pub mod terrainfile;
 pub mod validate;
 
 use schema::*;
@@ -334,11 +335,18 @@ impl Loaded {
 
         // Shapes.
         let mut shapes: BTreeMap<&str, SpheroPolyhedron> = BTreeMap::new();
+        // Terrains (support shapes only), with their index.
+        let mut terrains: BTreeMap<&str, talus_geometry::Terrain> = BTreeMap::new();
         for (name, def) in &s.shapes {
             let dir = self.file.parent().unwrap_or(Path::new(""));
-            let shape = make_shape_in(def, dir).map_err(|e| {
-                self.err(format!("shapes[\"{name}\"]"), &["shapes", &quoted(name)], e)
-            })?;
+            let at = |e| self.err(format!("shapes[\"{name}\"]"), &["shapes", &quoted(name)], e);
+            if terrainfile::is_terrain(def) {
+                let t = terrainfile::make_terrain(def, dir).map_err(at)?;
+                shapes.insert(name.as_str(), t.shape.clone());
+                terrains.insert(name.as_str(), t);
+                continue;
+            }
+            let shape = make_shape_in(def, dir).map_err(at)?;
             shapes.insert(name.as_str(), shape);
         }
         let shape = |name: &str, entry: String, at: &[&str]| {
@@ -391,7 +399,10 @@ impl Loaded {
             let sh = shape(&d.shape, entry.clone(), &at)?;
             let sref = *support_shapes
                 .entry(d.shape.as_str())
-                .or_insert_with(|| sim.add_shape(sh.clone()));
+                .or_insert_with(|| match terrains.remove(d.shape.as_str()) {
+                    Some(t) => sim.add_terrain(t),
+                    None => sim.add_shape(sh.clone()),
+                });
             let orientation =
                 rotation(&d.orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
             if let Some(t) = d.removed_at {
@@ -461,6 +472,13 @@ impl Loaded {
                 )
             })?;
             let sh = shape(shape_name, entry.clone(), &at)?;
+            if s.shapes.get(shape_name).is_some_and(terrainfile::is_terrain) {
+                return Err(self.err(
+                    entry.clone(),
+                    &at,
+                    format!("shape `{shape_name}` is a terrain: only a support can have it"),
+                ));
+            }
             let key = (shape_name.clone(), m);
             if !free.contains_key(&key) {
                 let mp = MassProperties::integrate(sh, density, 256);
@@ -822,6 +840,11 @@ pub fn make_shape_in(def: &ShapeDef, dir: &Path) -> Result<SpheroPolyhedron, Str
         }
         ShapeDef::Mesh { file, radius, hull } => {
             return meshfile::mesh_shape(&dir.join(file), *radius, *hull);
+        }
+        ShapeDef::TriangleMesh { .. }
+        | ShapeDef::ElevationRaster { .. }
+        | ShapeDef::UndulatedRaster { .. } => {
+            return terrainfile::make_terrain(def, dir).map(|t| t.shape);
         }
         ShapeDef::RoundedBox { size, radius } => SpheroPolyhedron::rounded_box(v3(*size), *radius),
         ShapeDef::Sphere { radius } => SpheroPolyhedron::sphere(*radius),

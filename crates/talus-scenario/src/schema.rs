@@ -214,6 +214,49 @@ pub enum ShapeDef {
         #[serde(default)]
         hull: bool,
     },
+    /// A terrain support (docs/geometry.md, "Terrain"): the triangles of an OBJ or STL `file`
+    /// (relative to the scenario file, m; polygons cut into fans), counter-clockwise seen from
+    /// the side bodies touch, swept by `radius` (m); edges folding by less than `smooth_deg`
+    /// (deg, default 10) are smooth.
+    TriangleMesh {
+        file: String,
+        radius: f64,
+        #[serde(default)]
+        smooth_deg: Option<f64>,
+    },
+    /// A terrain support from an ESRI ASCII grid `file` (elevations in m, placed as a board: x
+    /// east, y up, z south), swept by `radius` (m); `smooth_deg` as for a triangle mesh.
+    ElevationRaster {
+        file: String,
+        radius: f64,
+        #[serde(default)]
+        smooth_deg: Option<f64>,
+    },
+    /// A terrain support generated as a raster: a `length` x `width` board (m, along local x
+    /// and z) of square cells of `cell` (m) whose elevation along local y is `amplitude` (m)
+    /// times the sine of 2 pi x / `wavelength` (m; z with `along: Z`), swept by `radius` (m).
+    UndulatedRaster {
+        length: f64,
+        width: f64,
+        cell: f64,
+        amplitude: f64,
+        wavelength: f64,
+        #[serde(default)]
+        along: UndulationAxis,
+        radius: f64,
+        #[serde(default)]
+        smooth_deg: Option<f64>,
+    },
+}
+
+/// The local axis along which a generated raster's elevation varies.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+pub enum UndulationAxis {
+    /// Along local x (the length: down a slope placed as a board).
+    #[default]
+    X,
+    /// Along local z (the width: across the flow).
+    Z,
 }
 
 /// An orientation.

@@ -36,6 +36,7 @@ fn write_run(dir: &Path) -> Vec<Vec<FrameRow>> {
         faces: vec![vec![0, 1, 2]],
         free_edges: vec![],
         radius: 0.001,
+        terrain_smooth_angle: None,
     };
     let shapes = ShapesFile {
         format: SHAPES_FORMAT.into(),

@@ -379,7 +379,7 @@ impl FramesObserver {
             version: 2,
             shapes: shape_index
                 .iter()
-                .map(|&s| ShapeRecord::of(sim.shape(s)))
+                .map(|&s| ShapeRecord::of(sim.shape(s), sim.terrain(s)))
                 .collect(),
             body_id: recorded.iter().map(|r| r.0.id).collect(),
             body_shape,

@@ -10,6 +10,18 @@ impl Simulation {
         ShapeRef(self.solver.shapes.len() as u32 - 1)
     }
 
+    /// Adds a terrain support's shape to the shape table (see [`talus_geometry::terrain`]):
+    /// its triangles near a body are found in its bounding-volume hierarchy.
+    pub fn add_terrain(&mut self, terrain: talus_geometry::Terrain) -> ShapeRef {
+        self.solver.shapes.push(ShapeEntry::terrain(terrain));
+        ShapeRef(self.solver.shapes.len() as u32 - 1)
+    }
+
+    /// The index of a terrain shape (`None` for any other shape).
+    pub fn terrain(&self, s: ShapeRef) -> Option<&talus_geometry::TerrainIndex> {
+        self.solver.shapes[s.0 as usize].terrain.as_ref()
+    }
+
     /// Empties the shape table; only while no body refers to a shape (a restore).
     pub(crate) fn clear_shapes(&mut self) {
         assert!(self.solver.bodies.is_empty());

@@ -263,6 +263,22 @@ impl SlotList<'_> {
         self.buf[start + k] = s;
         self.span.len = span_len(self.len() + 1);
     }
+    /// Gives history `k` to candidate `cand` and moves it to its place in key order; returns
+    /// its new index.
+    pub(crate) fn rekey(&mut self, mut k: usize, cand: talus_geometry::Candidate) -> usize {
+        let (start, len) = (self.span.start as usize, self.len());
+        let b = &mut self.buf[start..start + len];
+        b[k].set_cand(cand);
+        while k > 0 && b[k - 1].key() > b[k].key() {
+            b.swap(k - 1, k);
+            k -= 1;
+        }
+        while k + 1 < b.len() && b[k + 1].key() < b[k].key() {
+            b.swap(k, k + 1);
+            k += 1;
+        }
+        k
+    }
     /// Keeps the histories for which `keep` holds, in order.
     pub(crate) fn retain(&mut self, keep: impl Fn(&Slot) -> bool) {
         let start = self.span.start as usize;

@@ -7,7 +7,7 @@ use crate::{Real, Rotation, Vector};
 use rayon::prelude::*;
 use talus_geometry::math::Matrix3;
 use talus_geometry::posed::pose_into;
-use talus_geometry::{PosedShape, SpheroPolyhedron};
+use talus_geometry::{PosedShape, SpheroPolyhedron, Terrain, TerrainIndex};
 
 /// Bodies per parallel work item of the integration.
 pub(crate) const BODY_CHUNK: usize = 64;
@@ -19,6 +19,9 @@ pub(crate) struct ShapeEntry {
     pub core_radius: Real,
     /// Number of vertices (world-frame vectors per body).
     pub vertex_count: usize,
+    /// The lookup structure of a terrain support: its triangles near a body are the only ones
+    /// listed against it.
+    pub terrain: Option<TerrainIndex>,
 }
 
 impl ShapeEntry {
@@ -41,7 +44,15 @@ impl ShapeEntry {
             shape,
             core_radius,
             vertex_count,
+            terrain: None,
         }
+    }
+
+    /// The entry of a terrain support.
+    pub fn terrain(terrain: Terrain) -> Self {
+        let mut entry = Self::new(terrain.shape);
+        entry.terrain = Some(terrain.index);
+        entry
     }
     /// Radius (m) of the bounding sphere of the rounded shape about the local origin.
     pub fn reach(&self) -> Real {
@@ -152,6 +163,9 @@ pub(crate) fn matrix(q: &Rotation) -> Matrix3 {
 pub(crate) struct Features {
     pub vertices: Vec<Vector>,
     pub offsets: Vec<u32>,
+    /// The terrain bodies and the pose (position, orientation) their vertices were last posed
+    /// at (`None`: not yet).
+    pub terrain_poses: Vec<(usize, Option<(Vector, Rotation)>)>,
 }
 
 impl Features {
@@ -166,10 +180,17 @@ impl Features {
                 .expect("fewer than 2^32 vertices in all");
         }
         offsets.push(off);
-        Features {
+        let terrain_poses = (0..bodies.len())
+            .filter(|&b| shapes[bodies[b].shape as usize].terrain.is_some())
+            .map(|b| (b, None))
+            .collect();
+        let mut feats = Features {
             vertices: vec![Vector::zeros(); off as usize],
             offsets,
-        }
+            terrain_poses,
+        };
+        feats.pose_terrains(bodies, shapes);
+        feats
     }
 
     #[inline]
@@ -209,7 +230,7 @@ impl Features {
             .collect();
         let blocks = split_by(&mut self.vertices, bounds.into_iter());
         let offsets = &self.offsets;
-        bodies
+        let motion = bodies
             .par_chunks_mut(BODY_CHUNK)
             .zip(blocks.into_par_iter())
             .enumerate()
@@ -222,12 +243,41 @@ impl Features {
                     let at = c * BODY_CHUNK + k;
                     let shape = &shapes[b.shape as usize];
                     let (o, end) = (offsets[at] as usize, offsets[at + 1] as usize);
-                    pose_into(&shape.shape, &b.pos, &r, &mut v[o - base..end - base]);
+                    // A terrain's vertices are posed after this pass, and only when it moved.
+                    if shape.terrain.is_none() {
+                        pose_into(&shape.shape, &b.pos, &r, &mut v[o - base..end - base]);
+                    }
                     motion.add(b, kind.support, &anchors[at], shape.core_radius);
                 }
                 motion
             })
-            .reduce(|| MotionBounds::new(centre), MotionBounds::merge)
+            .reduce(|| MotionBounds::new(centre), MotionBounds::merge);
+        self.pose_terrains(bodies, shapes);
+        motion
+    }
+
+    /// Poses the vertices of every terrain whose pose differs from the one they were last
+    /// posed at (a million triangles are half a million vertices: a still terrain costs
+    /// nothing), in parallel over fixed blocks of vertices.
+    fn pose_terrains(&mut self, bodies: &[BodyState], shapes: &[ShapeEntry]) {
+        for (b, at) in self.terrain_poses.iter_mut() {
+            let body = &bodies[*b];
+            if *at == Some((body.pos, body.rot)) {
+                continue;
+            }
+            *at = Some((body.pos, body.rot));
+            let shape = &shapes[body.shape as usize].shape;
+            let r = body.rmat();
+            let (o, end) = (self.offsets[*b] as usize, self.offsets[*b + 1] as usize);
+            const BLOCK: usize = 4096;
+            (self.vertices[o..end].par_chunks_mut(BLOCK))
+                .zip(shape.vertices().par_chunks(BLOCK))
+                .for_each(|(w, v)| {
+                    for (w, v) in w.iter_mut().zip(v) {
+                        *w = body.pos + r * v;
+                    }
+                });
+        }
     }
 }
 

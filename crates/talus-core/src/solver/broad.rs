@@ -95,7 +95,11 @@ pub(crate) fn find_pairs(
     };
     // The pairs of free body `i`, appended to `out` (those whose first body is a support of
     // lower index to `below`), and its slack to the supports (m).
-    let find_for = |i: usize, out: &mut Vec<(u32, u32)>, below: &mut Vec<(u32, u32)>| -> Real {
+    let find_for = |i: usize,
+                    out: &mut Vec<(u32, u32)>,
+                    below: &mut Vec<(u32, u32)>,
+                    near: &mut Vec<u32>|
+     -> Real {
         let bi = &bodies[i];
         let c = coords(&bi.pos);
         for dx in -1..=1 {
@@ -127,10 +131,19 @@ pub(crate) fn find_pairs(
         }
         let mut slack = Real::INFINITY;
         for &s in &supports {
-            let ss = &shapes[bodies[s].shape as usize].shape;
-            let gap = point_core_distance(&bi.pos, &feats.view(s, &bodies[s], ss))
-                - reach(bi)
-                - ss.radius();
+            let entry = &shapes[bodies[s].shape as usize];
+            let ss = &entry.shape;
+            let posed = feats.view(s, &bodies[s], ss);
+            let distance = match &entry.terrain {
+                // Looked for among the triangles within a few margins (beyond, the slack is
+                // taken as what that leaves: a lower bound).
+                Some(t) => {
+                    let limit = reach(bi) + ss.radius() + 4.0 * margin;
+                    t.distance_bound(&posed, &bi.pos, limit, near)
+                }
+                None => point_core_distance(&bi.pos, &posed),
+            };
+            let gap = distance - reach(bi) - ss.radius();
             if gap < margin {
                 if s < i {
                     below.extend(make(i, s));
@@ -149,10 +162,10 @@ pub(crate) fn find_pairs(
     let found: Vec<Found> = free
         .par_chunks(FIND_CHUNK)
         .map(|task| {
-            let (mut out, mut below) = (Vec::new(), Vec::new());
+            let (mut out, mut below, mut near) = (Vec::new(), Vec::new(), Vec::new());
             let slacks = task
                 .iter()
-                .map(|&i| find_for(i as usize, &mut out, &mut below))
+                .map(|&i| find_for(i as usize, &mut out, &mut below, &mut near))
                 .collect();
             out.sort_unstable();
             out.shrink_to_fit(); // every task's list is held until the rebuild is done

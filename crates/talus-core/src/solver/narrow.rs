@@ -8,7 +8,10 @@ use super::store::{candidate_of, f32_below, gap_step, Entry, Near, Pair, Slot, W
 use crate::law::{ContactKinematics, ContactLaw, ContactState};
 use crate::{Real, Vector};
 use talus_geometry::contact::{candidates, evaluate};
-use talus_geometry::{CandidateScratch, Listed};
+use talus_geometry::listing::candidates_among;
+use talus_geometry::{
+    Candidate, CandidateScratch, Listed, PosedShape, SubContactKind, TerrainIndex, TerrainScratch,
+};
 
 /// A contact law with how it is applied to a material pair.
 #[derive(Debug)]
@@ -37,6 +40,8 @@ pub(crate) struct EvalContext<'a> {
 #[derive(Default)]
 pub(crate) struct Scratch {
     geometry: CandidateScratch,
+    /// A terrain's near features.
+    terrain: TerrainScratch,
     /// A refresh's new candidates, before they are stored, and packed.
     listed: Vec<Listed>,
     entries: Vec<Entry>,
@@ -125,13 +130,30 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
     // Active sub-contacts are within the margin, hence always among the new candidates; the
     // histories in `slots` are untouched.
     scratch.listed.clear();
-    candidates(
-        &ctx.feats.view(i, bi, shi),
-        &ctx.feats.view(j, bj, shj),
-        ctx.margin,
-        &mut scratch.listed,
-        &mut scratch.geometry,
-    );
+    let (si, sj) = (ctx.feats.view(i, bi, shi), ctx.feats.view(j, bj, shj));
+    let terrain = |b: &BodyState| ctx.shapes[b.shape as usize].terrain.as_ref();
+    let reach = shi.radius() + shj.radius() + ctx.margin;
+    // A terrain lists only its live features near the other body (at most one of two bodies
+    // is a terrain: supports are not paired with each other).
+    match (terrain(bi), terrain(bj)) {
+        (Some(t), _) => {
+            let near = t.near(&si, &sj, reach, &mut scratch.terrain);
+            let (out, geometry) = (&mut scratch.listed, &mut scratch.geometry);
+            candidates_among(&si, Some(near), &sj, None, ctx.margin, out, geometry);
+        }
+        (None, Some(t)) => {
+            let near = t.near(&sj, &si, reach, &mut scratch.terrain);
+            let (out, geometry) = (&mut scratch.listed, &mut scratch.geometry);
+            candidates_among(&si, None, &sj, Some(near), ctx.margin, out, geometry);
+        }
+        (None, None) => candidates(
+            &si,
+            &sj,
+            ctx.margin,
+            &mut scratch.listed,
+            &mut scratch.geometry,
+        ),
+    }
     let step = gap_step(ctx.margin);
     scratch.entries.clear();
     (scratch.entries).extend(scratch.listed.iter().map(|l| Entry::new(l, step)));
@@ -141,6 +163,60 @@ fn refresh(pair: &mut Pair, block: &mut Block, ctx: &EvalContext, scratch: &mut 
     pair.stale = false;
     scratch.refreshes += 1;
 }
+/// Hands each active vertex-face history of a terrain pair whose vertex has crossed a smooth
+/// edge on to the triangle it is now over ([`TerrainIndex::successor`]), before the walk: the
+/// contact goes on with its history (a bilinear law's unloading branch, the tangential spring)
+/// instead of ending on one triangle and starting afresh on the next. `terrain_i`: the terrain
+/// is body `i`.
+fn hand_over(
+    slots: &mut SlotList,
+    terrain: &TerrainIndex,
+    si: &PosedShape,
+    sj: &PosedShape,
+    terrain_i: bool,
+) {
+    let (kind, st, sv) = if terrain_i {
+        (SubContactKind::FaceVertex, si, sj)
+    } else {
+        (SubContactKind::VertexFace, sj, si)
+    };
+    let mut k = 0;
+    while k < slots.len() {
+        let h = slots.get(k).expect("k < len");
+        let c = h.cand();
+        k += 1;
+        if !(h.active() && c.kind == kind) {
+            continue;
+        }
+        let (face, vertex) = if terrain_i {
+            (c.feature_i, c.feature_j)
+        } else {
+            (c.feature_j, c.feature_i)
+        };
+        let Some(next) = terrain.successor(st, &sv.vertices[vertex as usize], face) else {
+            continue;
+        };
+        let to = if terrain_i {
+            Candidate {
+                feature_i: next,
+                ..c
+            }
+        } else {
+            Candidate {
+                feature_j: next,
+                ..c
+            }
+        };
+        // A history of the new pair already there (ended in the last step) keeps its place.
+        if (0..slots.len()).any(|m| slots.get(m).is_some_and(|s| s.cand() == to)) {
+            continue;
+        }
+        slots.rekey(k - 1, to);
+        // A history moved forward is met again (and left alone: its vertex is over its face).
+        k -= 1;
+    }
+}
+
 /// Clears what an inactive history reported for the last step, its mirror entity left in
 /// `orphans`: the history can go.
 #[inline]
@@ -230,6 +306,11 @@ fn eval_pair(
         span: slot_span,
         dead: &mut dead[2],
     };
+    if let Some(t) = ctx.shapes[bi.shape as usize].terrain.as_ref() {
+        hand_over(&mut slots, t, &si, &sj, true);
+    } else if let Some(t) = ctx.shapes[bj.shape as usize].terrain.as_ref() {
+        hand_over(&mut slots, t, &si, &sj, false);
+    }
     let (mut a, mut k) = (0, 0);
     let mut spent = false;
     loop {

@@ -158,6 +158,13 @@ impl Slot {
         self.tag & ENDED != 0
     }
 
+    /// Gives the history to another feature pair (a terrain's vertex-face contact that crossed
+    /// a smooth edge), its flags kept.
+    #[inline]
+    pub(crate) fn set_cand(&mut self, cand: Candidate) {
+        self.tag = (key_of(cand) << GAP_BITS) | (self.tag & (ACTIVE | ENDED));
+    }
+
     #[inline]
     pub(crate) fn set_flags(&mut self, active: bool, ended: bool) {
         self.tag = (self.tag & !(ACTIVE | ENDED))

@@ -1,0 +1,438 @@
+//! Terrain supports: a surface of triangles (a mesh file, an elevation raster) swept by a
+//! sphere, whose triangles are looked up near each body in a bounding-volume hierarchy, so that
+//! listing a body's candidates costs what the triangles near it cost, whatever the terrain's
+//! size.
+//!
+//! The surface is one [`SpheroPolyhedron`] whose faces are the triangles: a vertex or an edge
+//! shared by several triangles is one feature, so it is never counted twice. What a surface adds
+//! to a closed block is which features can be touched:
+//!
+//! - an edge whose two triangles fold by less than the *smooth angle* is **smooth**: it is not a
+//!   contact feature, and the regions of its two triangles are split by their bisecting plane
+//!   (which holds the edge and the mean of the two normals) instead of the planes normal to each
+//!   triangle. A body's vertex is then over exactly one of the two triangles and its overlap is
+//!   the same on both sides of the split (the bisecting plane is where the heights above the two
+//!   planes are equal): crossing a smooth edge changes neither the force's magnitude nor the
+//!   count of points (a flat mesh behaves as one board);
+//! - a sharper edge is a contact feature when convex (a ridge: rounded by the sweeping radius,
+//!   as a block's edge), and is not when concave (a valley: the two triangles' own regions
+//!   overlap above it, and a vertex there touches both planes, as it would two boards);
+//! - an edge of one triangle (the terrain's border) is a contact feature;
+//! - a vertex is a contact feature when one of its edges is.
+//!
+//! The listing ([`crate::listing::candidates_among`]) then takes only the live features of the
+//! triangles found near the other body. LIGGGHTS and YADE give each wall triangle its own edges
+//! and corners and deduplicate contacts afterwards (or transfer histories between triangles);
+//! one shared topology makes that unnecessary here.
+
+use crate::contact::inside_face;
+use crate::listing::Subset;
+use crate::math::{Real, Vector};
+use crate::posed::PosedShape;
+use crate::shape::{ShapeError, SpheroPolyhedron, NONE};
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Point;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use std::collections::HashMap;
+use std::fmt;
+
+/// Default smooth angle (rad): edges folding by less are smooth. 10 deg: far above the fold of
+/// a raster's cells on a gentle undulation (under 2 deg on the generated slopes), far below the
+/// 45 deg break of the Manzella slope.
+pub const DEFAULT_SMOOTH_ANGLE: Real = 10.0 * std::f64::consts::PI / 180.0;
+
+/// A terrain: the triangulated surface and its index.
+#[derive(Clone, Debug)]
+pub struct Terrain {
+    /// The surface: triangles as faces (counter-clockwise seen from above, the side bodies
+    /// touch), shared vertices and edges, the sweeping radius (m).
+    pub shape: SpheroPolyhedron,
+    /// The lookup structure and which features are live.
+    pub index: TerrainIndex,
+}
+
+/// What a terrain adds to its shape: the bounding-volume hierarchy of its triangles (in the
+/// shape's frame) and which of its vertices and edges are contact features.
+#[derive(Clone, Debug)]
+pub struct TerrainIndex {
+    bvh: Bvh,
+    live_vertex: Vec<bool>,
+    live_edge: Vec<bool>,
+    /// Edges of each triangle, from corner k to corner k + 1.
+    face_edges: Vec<[u32; 3]>,
+    smooth_angle: Real,
+}
+
+/// Why a set of triangles is not a terrain (triangle and vertex numbers are 0-based positions in
+/// the lists given).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TerrainError {
+    /// No triangle at all.
+    Empty,
+    /// The sweeping radius (m) or the smooth angle (rad) is not finite and non-negative.
+    BadParameter { name: &'static str, value: Real },
+    /// A vertex coordinate is not finite.
+    NotFinite { vertex: usize },
+    /// A triangle names a vertex the terrain does not have.
+    BadIndex {
+        triangle: usize,
+        index: u32,
+        vertices: usize,
+    },
+    /// A triangle has no area (repeated or aligned corners).
+    Degenerate { triangle: usize },
+    /// Two triangles run along an edge the same way (their sides disagree), or an edge bounds
+    /// more than two triangles.
+    NotManifold { triangle: usize, a: u32, b: u32 },
+    /// The shape was refused.
+    Shape(ShapeError),
+}
+
+impl fmt::Display for TerrainError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TerrainError::Empty => write!(f, "a terrain needs at least one triangle"),
+            TerrainError::BadParameter { name, value } => {
+                write!(f, "{name} must be finite and >= 0, got {value}")
+            }
+            TerrainError::NotFinite { vertex } => {
+                write!(f, "vertex {vertex} has a coordinate that is not a finite number")
+            }
+            TerrainError::BadIndex {
+                triangle,
+                index,
+                vertices,
+            } => write!(
+                f,
+                "triangle {triangle} names vertex {index}, the terrain has {vertices}"
+            ),
+            TerrainError::Degenerate { triangle } => write!(
+                f,
+                "triangle {triangle} is degenerate (no area: repeated or aligned corners)"
+            ),
+            TerrainError::NotManifold { triangle, a, b } => write!(
+                f,
+                "triangle {triangle}: edge {a}-{b} is run the same way by another triangle \
+                 (their up sides disagree) or bounds more than two triangles"
+            ),
+            TerrainError::Shape(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for TerrainError {}
+
+impl Terrain {
+    /// A terrain of `triangles` (vertex indices, counter-clockwise seen from the side bodies
+    /// touch) over `vertices` (m), swept by `radius` (m); edges folding by less than
+    /// `smooth_angle` (rad) are smooth (see the module's documentation).
+    pub fn new(
+        vertices: Vec<Vector>,
+        triangles: &[[u32; 3]],
+        radius: Real,
+        smooth_angle: Real,
+    ) -> Result<Self, TerrainError> {
+        for (name, value) in [("radius (m)", radius), ("smooth angle (rad)", smooth_angle)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(TerrainError::BadParameter { name, value });
+            }
+        }
+        if triangles.is_empty() {
+            return Err(TerrainError::Empty);
+        }
+        if let Some(v) = vertices.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(TerrainError::NotFinite { vertex: v });
+        }
+        let mut directed: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * triangles.len());
+        for (t, tri) in triangles.iter().enumerate() {
+            if let Some(&index) = tri.iter().find(|&&i| i as usize >= vertices.len()) {
+                return Err(TerrainError::BadIndex {
+                    triangle: t,
+                    index,
+                    vertices: vertices.len(),
+                });
+            }
+            let [a, b, c] = tri.map(|i| vertices[i as usize]);
+            let longest = [(b - a), (c - b), (a - c)]
+                .iter()
+                .map(|d| d.norm_squared())
+                .fold(0.0, Real::max);
+            // Twice the area against the longest side squared: 1e-9 is a sliver 1e-9 as tall as
+            // it is long, far below any real terrain's cell and far above rounding.
+            if !((b - a).cross(&(c - a)).norm() > 1e-9 * longest) {
+                return Err(TerrainError::Degenerate { triangle: t });
+            }
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                if directed.insert((a, b), t).is_some() {
+                    return Err(TerrainError::NotManifold { triangle: t, a, b });
+                }
+            }
+        }
+        drop(directed);
+        let faces: Vec<Vec<u32>> = triangles.iter().map(|t| t.to_vec()).collect();
+        let mut shape =
+            SpheroPolyhedron::new(vertices, &faces, &[], radius).map_err(TerrainError::Shape)?;
+        drop(faces);
+        let edge_of: HashMap<[u32; 2], u32> = (shape.edges().iter().enumerate())
+            .map(|(e, &k)| (k, e as u32))
+            .collect();
+        let face_edges: Vec<[u32; 3]> = (triangles.iter())
+            .map(|t| [0, 1, 2].map(|k| edge_of[&sorted(t[k], t[(k + 1) % 3])]))
+            .collect();
+        drop(edge_of);
+        let ne = shape.edges().len();
+        let mut live_edge = vec![false; ne];
+        for e in 0..ne {
+            let [fa, fb] = shape.edge_faces(e);
+            if fb == NONE {
+                live_edge[e] = true; // the border
+                continue;
+            }
+            let (na, nb) = (
+                shape.face_normals()[fa as usize],
+                shape.face_normals()[fb as usize],
+            );
+            let fold = na.dot(&nb).clamp(-1.0, 1.0).acos();
+            if fold >= smooth_angle {
+                // Convex when the far corner of `fb` is behind the plane of `fa`.
+                let far = far_corner(&shape, fb as usize, shape.edges()[e]);
+                let base = shape.vertices()[shape.edges()[e][0] as usize];
+                live_edge[e] = (far - base).dot(&na) < 0.0;
+                continue;
+            }
+            split_smooth_edge(&mut shape, &face_edges, e as u32, fa, fb);
+        }
+        let mut live_vertex = vec![false; shape.vertices().len()];
+        for (e, &[a, b]) in shape.edges().iter().enumerate() {
+            if live_edge[e] {
+                live_vertex[a as usize] = true;
+                live_vertex[b as usize] = true;
+            }
+        }
+        let v = shape.vertices();
+        let boxes: Vec<Aabb> = (triangles.iter())
+            .map(|t| {
+                let p = t.map(|i| v[i as usize]);
+                let (lo, hi) = (p[0].inf(&p[1]).inf(&p[2]), p[0].sup(&p[1]).sup(&p[2]));
+                Aabb::new(Point::from(lo), Point::from(hi))
+            })
+            .collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &boxes);
+        Ok(Terrain {
+            shape,
+            index: TerrainIndex {
+                bvh,
+                live_vertex,
+                live_edge,
+                face_edges,
+                smooth_angle,
+            },
+        })
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.shape.face_count()
+    }
+
+    /// Bytes held by the terrain (shape tables and index, by length): divided by the triangle
+    /// count, the memory a terrain costs per triangle.
+    pub fn memory_bytes(&self) -> usize {
+        let s = &self.shape;
+        let (nv, ne, nf, nc) = (
+            s.vertices().len(),
+            s.edges().len(),
+            s.face_count(),
+            s.face_corner_count(),
+        );
+        let vec = std::mem::size_of::<Vector>();
+        // Shape: vertices, face normals, edge normals; edges and their faces; the face table;
+        // vertex neighbours and faces (both compressed rows).
+        let shape = vec * (nv + nf + nc) + 16 * ne + 4 * (nf + 1 + nc) + 4 * (2 * nv + 2 + 2 * ne + nc);
+        let index = &self.index;
+        shape
+            + index.bvh.total_memory_size()
+            + index.live_vertex.len()
+            + index.live_edge.len()
+            + 12 * index.face_edges.len()
+    }
+}
+
+fn sorted(a: u32, b: u32) -> [u32; 2] {
+    [a.min(b), a.max(b)]
+}
+
+/// The corner of triangle `f` that is not on edge `[a, b]`.
+fn far_corner(shape: &SpheroPolyhedron, f: usize, [a, b]: [u32; 2]) -> Vector {
+    let c = shape.face(f).iter().find(|&&i| i != a && i != b);
+    shape.vertices()[*c.expect("a triangle has a corner off each edge") as usize]
+}
+
+/// Bounds the regions of triangles `fa` and `fb` along their smooth edge `e` by their bisecting
+/// plane: the plane of the edge and of the mean normal, facing into each triangle.
+fn split_smooth_edge(
+    shape: &mut SpheroPolyhedron,
+    face_edges: &[[u32; 3]],
+    e: u32,
+    fa: u32,
+    fb: u32,
+) {
+    let corner = |f: u32| {
+        let k = face_edges[f as usize].iter().position(|&x| x == e);
+        shape.face_offset(f as usize) + k.expect("a triangle's edge is one of its three")
+    };
+    let (ca, cb) = (corner(fa), corner(fb));
+    let [a, b] = shape.edges()[e as usize];
+    let d = shape.vertices()[b as usize] - shape.vertices()[a as usize];
+    let mean = shape.face_normals()[fa as usize] + shape.face_normals()[fb as usize];
+    let mut m = mean.cross(&d).normalize();
+    if m.dot(&shape.edge_normals()[ca]) < 0.0 {
+        m = -m;
+    }
+    shape.set_edge_normal(ca, m);
+    shape.set_edge_normal(cb, -m);
+}
+
+/// Reusable buffers of a terrain lookup, so that the level-2 refreshes do not allocate.
+#[derive(Clone, Debug, Default)]
+pub struct TerrainScratch {
+    triangles: Vec<u32>,
+    vertices: Vec<u32>,
+    edges: Vec<u32>,
+}
+
+impl TerrainIndex {
+    /// Smooth angle (rad) the terrain was built with.
+    pub fn smooth_angle(&self) -> Real {
+        self.smooth_angle
+    }
+
+    /// Whether vertex `v` is a contact feature.
+    pub fn live_vertex(&self, v: usize) -> bool {
+        self.live_vertex[v]
+    }
+
+    /// Whether edge `e` is a contact feature.
+    pub fn live_edge(&self, e: usize) -> bool {
+        self.live_edge[e]
+    }
+
+    /// The edges of triangle `f`, from corner k to corner k + 1.
+    pub fn face_edges(&self, f: usize) -> [u32; 3] {
+        self.face_edges[f]
+    }
+
+    /// The triangle a vertex-face contact of `terrain` (posed) with face `face` goes on to when
+    /// the vertex at `p` (world) has left that face's region for a neighbour's across a smooth
+    /// edge or corner (a triangle sharing a corner, whose normal is within the smooth angle):
+    /// its history carries over, so crossing a smooth edge changes nothing of the contact.
+    /// `None` while the vertex is still over `face`, or over no such neighbour.
+    pub fn successor(&self, terrain: &PosedShape, p: &Vector, face: u32) -> Option<u32> {
+        let shape = terrain.shape;
+        let local = terrain.to_local(p);
+        if inside_face(&local, terrain, face as usize) {
+            return None;
+        }
+        let n = shape.face_normals()[face as usize];
+        let cos = self.smooth_angle.cos();
+        // Across an edge first (the usual crossing), then around a corner.
+        let across = (self.face_edges[face as usize].iter())
+            .flat_map(|&e| shape.edge_faces(e as usize))
+            .filter(|&f| f != NONE && f != face);
+        let around = (shape.face(face as usize).iter())
+            .flat_map(|&v| shape.vertex_faces(v as usize).iter().copied())
+            .filter(|&f| f != face);
+        across.chain(around).find(|&f| {
+            shape.face_normals()[f as usize].dot(&n) > cos
+                && inside_face(&local, terrain, f as usize)
+        })
+    }
+
+    /// The triangles whose boxes meet the box `lo`..`hi` (m, the terrain's frame), in
+    /// increasing order, written into `out`.
+    pub fn triangles_in_box(&self, lo: Vector, hi: Vector, out: &mut Vec<u32>) {
+        out.clear();
+        let query = Aabb::new(Point::from(lo), Point::from(hi));
+        out.extend(self.bvh.intersect_aabb(&query));
+        out.sort_unstable();
+    }
+
+    /// The live features of the triangles of `terrain` (posed) whose boxes come within `reach`
+    /// (m) of the core bounding box of `other` (posed): what a listing against `other` needs.
+    pub fn near<'s>(
+        &self,
+        terrain: &PosedShape,
+        other: &PosedShape,
+        reach: Real,
+        scratch: &'s mut TerrainScratch,
+    ) -> Subset<'s> {
+        let (c, h) = other.shape.core_box();
+        let centre = other.position + other.rotation * c;
+        // The other's box in the world, then in the terrain's frame: both conservative.
+        let world = other.rotation.abs() * h;
+        let local_centre = terrain.to_local(&centre);
+        let half = terrain.rotation.abs().tr_mul(&world) + Vector::repeat(reach);
+        let TerrainScratch {
+            triangles,
+            vertices,
+            edges,
+        } = scratch;
+        self.triangles_in_box(local_centre - half, local_centre + half, triangles);
+        vertices.clear();
+        edges.clear();
+        for &t in triangles.iter() {
+            let t = t as usize;
+            let corners = terrain.shape.face(t);
+            vertices.extend(corners.iter().copied().filter(|&v| self.live_vertex[v as usize]));
+            edges.extend((self.face_edges[t].iter().copied()).filter(|&e| self.live_edge[e as usize]));
+        }
+        vertices.sort_unstable();
+        vertices.dedup();
+        edges.sort_unstable();
+        edges.dedup();
+        Subset {
+            vertices,
+            edges,
+            faces: triangles,
+        }
+    }
+
+    /// A lower bound (m) of the distance from `p` (world) to the core of `terrain` (posed),
+    /// exact when under `limit` (m); `limit` when no triangle comes within it.
+    pub fn distance_bound(
+        &self,
+        terrain: &PosedShape,
+        p: &Vector,
+        limit: Real,
+        scratch: &mut Vec<u32>,
+    ) -> Real {
+        let local = terrain.to_local(p);
+        let half = Vector::repeat(limit);
+        self.triangles_in_box(local - half, local + half, scratch);
+        let v = terrain.shape.vertices();
+        scratch
+            .iter()
+            .map(|&t| {
+                let [a, b, c] = [0, 1, 2].map(|k| v[terrain.shape.face(t as usize)[k] as usize]);
+                point_triangle_distance(&local, &a, &b, &c)
+            })
+            .fold(limit, Real::min)
+    }
+}
+
+/// Distance (m) from `p` to the triangle `a, b, c` (closed).
+pub fn point_triangle_distance(p: &Vector, a: &Vector, b: &Vector, c: &Vector) -> Real {
+    let n = (b - a).cross(&(c - a));
+    let corners = [a, b, c];
+    let inside = (0..3).all(|k| {
+        let (u, w) = (corners[k], corners[(k + 1) % 3]);
+        (p - u).dot(&n.cross(&(w - u))) >= 0.0
+    });
+    if inside {
+        return (p - a).dot(&n).abs() / n.norm();
+    }
+    (0..3)
+        .map(|k| crate::contact::point_segment_distance(p, corners[k], corners[(k + 1) % 3]))
+        .fold(Real::INFINITY, Real::min)
+}

@@ -1,0 +1,161 @@
+//! Terrain supports (docs/geometry.md, "Terrain"): the closed forms hold on a triangle mesh as
+//! on a board, and a brick sliding across a thousand triangle edges keeps its force and closes
+//! its energy budget.
+
+mod common;
+use common::*;
+use talus_core::{ContactForce, Inertia, Vector};
+
+const G: f64 = 9.81;
+
+/// Downhill unit vector of a board turned by -t about z.
+fn downhill(t_deg: f64) -> Vector {
+    let t = t_deg.to_radians();
+    Vector::new(t.cos(), -t.sin(), 0.0)
+}
+
+/// Mean acceleration along `dir` between times t1 and t2 (s), from the velocities there.
+fn acceleration(name: &str, edits: &[(&str, &str)], dir: &Vector, t1: f64, t2: f64) -> f64 {
+    let mut b = build(name, edits);
+    let dt = b.sim.settings().dt;
+    b.sim.advance((t1 / dt).round() as u64, &mut []);
+    let v1 = speed_along(&b.sim, dir);
+    b.sim.advance(((t2 - t1) / dt).round() as u64, &mut []);
+    let v2 = speed_along(&b.sim, dir);
+    (v2 - v1) / (t2 - t1)
+}
+
+const BOARD: &str = "\"board\": Board(length: 2.0, width: 0.5, radius: 0.001)";
+/// The same board as a terrain of two triangles.
+const TWO_TRIANGLES: &str =
+    "\"board\": TriangleMesh(file: \"terrain/board-2x0.5.obj\", radius: 0.001)";
+
+#[test]
+fn brick_slides_down_a_45_deg_two_triangle_mesh_at_3_746() {
+    let a = acceleration(
+        "brick-slide-45.ron",
+        &[(BOARD, TWO_TRIANGLES)],
+        &downhill(45.0),
+        0.05,
+        0.2,
+    );
+    let t = 45f64.to_radians();
+    let expected = G * (t.sin() - 0.46 * t.cos());
+    eprintln!("brick on a 45 deg mesh: a = {a:.5} m/s2 (closed form {expected:.5})");
+    // As on the board (tests/friction.rs): 1 % covers the tangential springs' stick-slip at the
+    // start, measured from 0.05 s on; a missing or doubled contact point would be tens of %.
+    assert!(
+        (a - expected).abs() < 0.01 * expected,
+        "a = {a} m/s2, expected {expected}"
+    );
+}
+
+#[test]
+fn sphere_rolls_down_a_20_deg_mesh_at_five_sevenths_g_sin() {
+    // A flat raster of 5 mm cells: the sphere crosses some twenty triangle edges.
+    let raster = "\"board\": UndulatedRaster(length: 2.0, width: 0.5, cell: 0.005, \
+                  amplitude: 0.0, wavelength: 1.0, radius: 0.001)";
+    let a = acceleration(
+        "sphere-roll-20.ron",
+        &[(BOARD, raster)],
+        &downhill(20.0),
+        0.05,
+        0.2,
+    );
+    let t = 20f64.to_radians();
+    let expected = 5.0 / 7.0 * G * t.sin();
+    eprintln!("sphere rolling on a 20 deg mesh: a = {a:.5} m/s2 (closed form {expected:.5})");
+    // 1 %, as on the board: the slip that would follow a lost tangential history at each edge
+    // (rolling turned into sliding at g (sin - mu cos)) would be far more.
+    assert!(
+        (a - expected).abs() < 0.01 * expected,
+        "a = {a} m/s2, expected {expected}"
+    );
+}
+
+/// A brick launched at 3 m/s flat on a horizontal terrain (a flat raster of `cell` m, or a board
+/// with `cell` 0), turned by 30 deg so that its edges cross the triangles' edges obliquely.
+fn sliding_brick(cell: f64) -> talus_scenario::Built {
+    let shape = if cell > 0.0 {
+        format!(
+            "UndulatedRaster(length: 1.3, width: 0.1, cell: {cell}, amplitude: 0.0, \
+             wavelength: 1.0, radius: 0.001)"
+        )
+    } else {
+        "Board(length: 1.3, width: 0.1, radius: 0.001)".into()
+    };
+    let text = format!(
+        "Scenario(name: \"terrain-slide\", dt: 1e-5, duration: 1.0, output_interval: 0.01,
+          materials: [(name: \"clay\", density: 1700.0), (name: \"forex\")],
+          shapes: {{\"brick\": RoundedBox(size: (0.031, 0.015, 0.008), radius: 0.001),
+                    \"floor\": {shape}}},
+          supports: [(name: \"floor\", shape: \"floor\", material: \"forex\",
+                      position: (0.0, 0.0, 0.0))],
+          bodies: [Body(shape: \"brick\", material: \"clay\", position: (-0.55, 0.005, 0.0013),
+                        orientation: Sequence([AxisAngle(axis: (1.0, 0.0, 0.0), degrees: -90.0),
+                                               AxisAngle(axis: (0.0, 1.0, 0.0), degrees: 30.0)]),
+                        velocity: (3.0, 0.0, 0.0))],
+          contacts: [(materials: (\"clay\", \"forex\"), law: \"bilinear\",
+                      params: (kn: 1e5, en2: 0.53, kt_over_kn: 0.42, mu: 0.46))])"
+    );
+    talus_plugins::link();
+    let path = scenario_path("terrain-slide.ron");
+    talus_scenario::parse(&text, &path)
+        .expect("scenario parses")
+        .build()
+        .expect("scenario builds")
+}
+
+/// Slides the brick until it stops; returns the worst energy balance error as a fraction of
+/// the initial kinetic energy, the worst deviation of the normal force from the weight and of
+/// the friction force from mu times the normal force (fractions of the weight), sampled every
+/// 0.1 ms from 20 ms on, and the distance slid (m).
+fn slide(cell: f64) -> (f64, f64, f64, f64) {
+    let mut b = sliding_brick(cell);
+    let e0 = b.sim.budget().total();
+    let k0: f64 = b.sim.budget().kinetic.iter().sum();
+    let x0 = only_body(&b.sim).0.position.x;
+    let weight = only_body(&b.sim).2.mass * G;
+    let (mut balance, mut normal, mut friction) = (0.0f64, 0.0f64, 0.0f64);
+    let mut steps = 0;
+    loop {
+        b.sim.advance(10, &mut []);
+        steps += 10;
+        let e = b.sim.budget();
+        balance = balance.max((e.total() - e0).abs() / k0);
+        let (_, vel, _) = only_body(&b.sim);
+        let moving = vel.linear.x > 0.05;
+        if steps >= 2000 && moving {
+            let mut q = b.sim.world().query::<(&ContactForce, &Inertia)>();
+            let f = q.iter().next().unwrap().0.force;
+            normal = normal.max((f.y - weight).abs() / weight);
+            friction = friction.max((f.x + 0.46 * f.y).abs() / weight);
+        }
+        if !moving && steps > 2000 {
+            break;
+        }
+        assert!(steps < 200_000, "still sliding after 2 s");
+    }
+    let slid = only_body(&b.sim).0.position.x - x0;
+    (balance, normal, friction, slid)
+}
+
+#[test]
+fn brick_slides_across_a_thousand_triangle_edges_without_a_jump() {
+    // 1 mm cells: the brick's path (1 m) crosses 1000 columns, each with two edges under it
+    // (a cell's side and its diagonal).
+    let (balance, normal, friction, slid) = slide(0.001);
+    let (b_balance, b_normal, b_friction, b_slid) = slide(0.0);
+    eprintln!(
+        "mesh: balance {balance:.2e}, normal {normal:.2e}, friction {friction:.2e}, slid \
+         {slid:.4} m; board: {b_balance:.2e}, {b_normal:.2e}, {b_friction:.2e}, {b_slid:.4} m"
+    );
+    // Slid with a = mu g: v0^2 / (2 mu g) = 0.997 m, through ~1000 cells of 1 mm.
+    let expected = 9.0 / (2.0 * 0.46 * G);
+    assert!((slid - expected).abs() < 0.01 * expected, "slid {slid} m");
+    assert!(balance < 1e-4, "energy balance error {balance} of the kinetic energy");
+    // A point lost or doubled at an edge would move the normal force by a quarter of the weight
+    // or more; the board's own fluctuations bound what is left.
+    assert!(normal < 1e-3, "normal force off the weight by {normal} of it");
+    assert!(friction < 1e-3, "friction off mu N by {friction} of the weight");
+}
