@@ -153,9 +153,97 @@ fn brick_slides_across_a_thousand_triangle_edges_without_a_jump() {
     // Slid with a = mu g: v0^2 / (2 mu g) = 0.997 m, through ~1000 cells of 1 mm.
     let expected = 9.0 / (2.0 * 0.46 * G);
     assert!((slid - expected).abs() < 0.01 * expected, "slid {slid} m");
-    assert!(balance < 1e-4, "energy balance error {balance} of the kinetic energy");
+    assert!(
+        balance < 1e-4,
+        "energy balance error {balance} of the kinetic energy"
+    );
     // A point lost or doubled at an edge would move the normal force by a quarter of the weight
     // or more; the board's own fluctuations bound what is left.
-    assert!(normal < 1e-3, "normal force off the weight by {normal} of it");
-    assert!(friction < 1e-3, "friction off mu N by {friction} of the weight");
+    assert!(
+        normal < 1e-3,
+        "normal force off the weight by {normal} of it"
+    );
+    assert!(
+        friction < 1e-3,
+        "friction off mu N by {friction} of the weight"
+    );
+}
+
+/// Local inclination (deg) of the undulated slope of `scenarios/undulated-slope.ron` at
+/// downhill coordinate `x` (m, along the slope plane): 20 deg less the rise of the undulation.
+fn undulated_inclination(x: f64) -> f64 {
+    let (a, l) = (0.02, 0.5);
+    let k = 2.0 * std::f64::consts::PI / l;
+    20.0 - (a * k * (k * x).cos()).atan().to_degrees()
+}
+
+/// The gentlest inclination (deg) under a brick centred at `x` (m): over its half-diagonal
+/// (17.2 mm) either way, whatever its yaw.
+fn gentlest_under(x: f64) -> f64 {
+    (-20..=20)
+        .map(|k| undulated_inclination(x + 0.0172 * k as f64 / 20.0))
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn bricks_rest_on_an_undulated_slope_only_where_it_is_gentler_than_friction() {
+    let mut b = build("undulated-slope.ron", &[]);
+    let t = (-20f64).to_radians();
+    // Downhill coordinate along the slope plane (the terrain's local x).
+    let along = |p: &Vector| p.x * t.cos() + p.y * t.sin();
+    let friction_deg = 0.46f64.atan().to_degrees();
+    let state = |sim: &talus_core::Simulation| -> Vec<(Vector, f64)> {
+        let mut q = sim
+            .world()
+            .query::<(&talus_core::Pose, &talus_core::Velocity, &Inertia)>();
+        q.iter()
+            .map(|(p, v, _)| (p.position, v.linear.norm()))
+            .collect()
+    };
+    let start = state(&b.sim);
+    let e0 = b.sim.budget().total();
+    // 0.5 s of the scenario's 2 s: the bricks have landed, most have stopped.
+    b.sim.advance(50_000, &mut []);
+    let end = state(&b.sim);
+    let e = b.sim.budget();
+    let balance = (e.total() - e0).abs() / e.dissipated();
+    // Bricks keep their order (one lattice, nothing removed).
+    let (mut steep, mut moved_off, mut resting, mut worst) = (0, 0, 0, f64::NEG_INFINITY);
+    for ((p0, _), (p, v)) in start.iter().zip(&end) {
+        if gentlest_under(along(p0)) > friction_deg {
+            steep += 1;
+            moved_off += usize::from((p - p0).norm() > 0.02);
+        }
+        if *v < 1e-3 {
+            resting += 1;
+            worst = worst.max(gentlest_under(along(p)));
+        }
+    }
+    eprintln!(
+        "undulated slope: {steep} of {} bricks landed where all the ground under them is steeper \
+         than {friction_deg:.2} deg, {moved_off} of them slid more than 2 cm; {resting} at rest \
+         at 0.5 s, the steepest of them on ground no gentler than {worst:.2} deg; energy \
+         balance {balance:.2e} of the dissipated ({:.3} J)",
+        end.len(),
+        e.dissipated()
+    );
+    // The case tests something: a fair share of the bricks landed where they cannot stay, and
+    // most have come to rest.
+    assert!(
+        steep >= end.len() / 5,
+        "{steep} bricks started on steep parts"
+    );
+    assert!(resting >= end.len() / 2, "{resting} bricks at rest");
+    // Static equilibrium: no brick stays where the ground under it is steeper than friction
+    // everywhere (0.2 deg: its elastic creep and the 1 mm/s taken as rest).
+    assert_eq!(moved_off, steep, "a brick stayed on steep ground");
+    assert!(
+        worst < friction_deg + 0.2,
+        "a brick rests where the gentlest ground under it is {worst} deg (friction angle \
+         {friction_deg} deg)"
+    );
+    assert!(
+        balance < 1e-3,
+        "energy balance error {balance} of the dissipated"
+    );
 }

@@ -28,6 +28,9 @@ pub struct BenchOptions {
     /// `elastic-plastic`, mu_r = 0.1, kr = 0.1 N m/rad), or none: what rolling resistance costs.
     /// The prepared state is the same.
     pub rolling: Option<String>,
+    /// With a number of triangles: the boards and a terrain of that many triangles timed side
+    /// by side (`talus bench --terrain N`, [`crate::bench_terrain`]).
+    pub terrain: Option<usize>,
 }
 
 /// What `talus bench` prints.
@@ -136,14 +139,13 @@ pub fn scenario_text(
     )
 }
 
-/// Runs the bench; prints the JSON object on stdout.
-pub fn bench(opts: &BenchOptions) -> Result<(), String> {
+/// The cached prepared state of the bench's pour (prepared first if missing).
+pub fn prepared(opts: &BenchOptions) -> Result<PathBuf, String> {
     let (n, pm, sm) = (opts.bodies, opts.pair_margin, opts.subcontact_margin);
     let file = Path::new("bench.ron");
     let parse = |rolling: Option<&str>| {
         talus_scenario::parse(&scenario_text(n, pm, sm, rolling), file).map_err(|e| e.to_string())
     };
-    let loaded = parse(opts.rolling.as_deref())?;
     std::fs::create_dir_all(&opts.cache).map_err(|e| format!("{}: {e}", opts.cache.display()))?;
     let cached = opts.cache.join(format!("pour-{}.json", opts.bodies));
     if !cached.exists() {
@@ -160,6 +162,21 @@ pub fn bench(opts: &BenchOptions) -> Result<(), String> {
         prep.sim.advance(steps, &mut []);
         checkpoint::write(&cached, &prep.sim.snapshot())?;
     }
+    Ok(cached)
+}
+
+/// Runs the bench; prints the JSON object on stdout.
+pub fn bench(opts: &BenchOptions) -> Result<(), String> {
+    if let Some(triangles) = opts.terrain {
+        return crate::bench_terrain::bench_terrain(opts, triangles);
+    }
+    let (n, pm, sm) = (opts.bodies, opts.pair_margin, opts.subcontact_margin);
+    let loaded = talus_scenario::parse(
+        &scenario_text(n, pm, sm, opts.rolling.as_deref()),
+        Path::new("bench.ron"),
+    )
+    .map_err(|e| e.to_string())?;
+    let cached = prepared(opts)?;
     let mut built = loaded.build().map_err(|e| e.to_string())?;
     built
         .sim

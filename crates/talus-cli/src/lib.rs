@@ -2,6 +2,7 @@
 //! runs in-process. The binary is `main.rs`.
 
 pub mod bench;
+pub mod bench_terrain;
 pub mod calibrate;
 pub mod compare;
 pub mod fabric;

@@ -93,6 +93,11 @@ enum Command {
         /// Folder of the cached prepared states.
         #[arg(long, default_value = "runs/bench")]
         cache: PathBuf,
+        /// Time the flow on the board and on the same plane as a terrain of about this many
+        /// triangles (a flat raster), side by side; prints both and the terrain's memory per
+        /// triangle.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(2..=50_000_000))]
+        terrain: Option<u64>,
         /// Level-1 Verlet margin (m).
         #[arg(long, default_value_t = 5e-3)]
         pair_margin: f64,
@@ -151,6 +156,7 @@ fn main() -> ExitCode {
             pair_margin,
             subcontact_margin,
             rolling,
+            terrain,
         } => {
             let opts = talus::bench::BenchOptions {
                 bodies: bodies as usize,
@@ -160,6 +166,7 @@ fn main() -> ExitCode {
                 pair_margin,
                 subcontact_margin,
                 rolling,
+                terrain: terrain.map(|t| t as usize),
             };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,

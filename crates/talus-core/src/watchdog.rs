@@ -236,7 +236,10 @@ impl Watchdog {
     /// fastest body's drift speed is a half-step velocity, a little above the synchronised one).
     pub fn check_alarm(&self, sim: &Simulation, alarm: &StepAlarm) -> Trip {
         let step = format!(" (after step {})", alarm.step);
-        match self.check_bodies(sim).and_then(|()| self.check_contacts(sim)) {
+        match self
+            .check_bodies(sim)
+            .and_then(|()| self.check_contacts(sim))
+        {
             Err(mut t) => {
                 t.message += &step;
                 t

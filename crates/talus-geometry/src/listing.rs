@@ -274,4 +274,3 @@ fn local_point_face_distance(
         })
         .fold(Real::INFINITY, Real::min)
 }
-

@@ -96,7 +96,10 @@ impl fmt::Display for TerrainError {
                 write!(f, "{name} must be finite and >= 0, got {value}")
             }
             TerrainError::NotFinite { vertex } => {
-                write!(f, "vertex {vertex} has a coordinate that is not a finite number")
+                write!(
+                    f,
+                    "vertex {vertex} has a coordinate that is not a finite number"
+                )
             }
             TerrainError::BadIndex {
                 triangle,
@@ -140,7 +143,10 @@ impl Terrain {
         if triangles.is_empty() {
             return Err(TerrainError::Empty);
         }
-        if let Some(v) = vertices.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+        if let Some(v) = vertices
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
             return Err(TerrainError::NotFinite { vertex: v });
         }
         let mut directed: HashMap<(u32, u32), usize> = HashMap::with_capacity(3 * triangles.len());
@@ -239,23 +245,7 @@ impl Terrain {
     /// Bytes held by the terrain (shape tables and index, by length): divided by the triangle
     /// count, the memory a terrain costs per triangle.
     pub fn memory_bytes(&self) -> usize {
-        let s = &self.shape;
-        let (nv, ne, nf, nc) = (
-            s.vertices().len(),
-            s.edges().len(),
-            s.face_count(),
-            s.face_corner_count(),
-        );
-        let vec = std::mem::size_of::<Vector>();
-        // Shape: vertices, face normals, edge normals; edges and their faces; the face table;
-        // vertex neighbours and faces (both compressed rows).
-        let shape = vec * (nv + nf + nc) + 16 * ne + 4 * (nf + 1 + nc) + 4 * (2 * nv + 2 + 2 * ne + nc);
-        let index = &self.index;
-        shape
-            + index.bvh.total_memory_size()
-            + index.live_vertex.len()
-            + index.live_edge.len()
-            + 12 * index.face_edges.len()
+        self.index.memory_bytes(&self.shape)
     }
 }
 
@@ -303,6 +293,26 @@ pub struct TerrainScratch {
 }
 
 impl TerrainIndex {
+    /// Bytes held by the terrain `shape` (its tables, by length) and this index.
+    pub fn memory_bytes(&self, shape: &SpheroPolyhedron) -> usize {
+        let (nv, ne, nf, nc) = (
+            shape.vertices().len(),
+            shape.edges().len(),
+            shape.face_count(),
+            shape.face_corner_count(),
+        );
+        let vec = std::mem::size_of::<Vector>();
+        // Shape: vertices, face normals, edge normals; edges and their faces; the face table;
+        // vertex neighbours and faces (both compressed rows).
+        let tables =
+            vec * (nv + nf + nc) + 16 * ne + 4 * (nf + 1 + nc) + 4 * (2 * nv + 2 + 2 * ne + nc);
+        tables
+            + self.bvh.total_memory_size()
+            + self.live_vertex.len()
+            + self.live_edge.len()
+            + 12 * self.face_edges.len()
+    }
+
     /// Smooth angle (rad) the terrain was built with.
     pub fn smooth_angle(&self) -> Real {
         self.smooth_angle
@@ -384,8 +394,15 @@ impl TerrainIndex {
         for &t in triangles.iter() {
             let t = t as usize;
             let corners = terrain.shape.face(t);
-            vertices.extend(corners.iter().copied().filter(|&v| self.live_vertex[v as usize]));
-            edges.extend((self.face_edges[t].iter().copied()).filter(|&e| self.live_edge[e as usize]));
+            vertices.extend(
+                corners
+                    .iter()
+                    .copied()
+                    .filter(|&v| self.live_vertex[v as usize]),
+            );
+            edges.extend(
+                (self.face_edges[t].iter().copied()).filter(|&e| self.live_edge[e as usize]),
+            );
         }
         vertices.sort_unstable();
         vertices.dedup();

@@ -397,12 +397,12 @@ impl Loaded {
             let entry = format!("supports[{k}]");
             let m = material(&d.material, entry.clone(), &at)?;
             let sh = shape(&d.shape, entry.clone(), &at)?;
-            let sref = *support_shapes
-                .entry(d.shape.as_str())
-                .or_insert_with(|| match terrains.remove(d.shape.as_str()) {
+            let sref = *support_shapes.entry(d.shape.as_str()).or_insert_with(|| {
+                match terrains.remove(d.shape.as_str()) {
                     Some(t) => sim.add_terrain(t),
                     None => sim.add_shape(sh.clone()),
-                });
+                }
+            });
             let orientation =
                 rotation(&d.orientation).map_err(|e| self.err(entry.clone(), &at, e))?;
             if let Some(t) = d.removed_at {
@@ -472,7 +472,10 @@ impl Loaded {
                 )
             })?;
             let sh = shape(shape_name, entry.clone(), &at)?;
-            if s.shapes.get(shape_name).is_some_and(terrainfile::is_terrain) {
+            if s.shapes
+                .get(shape_name)
+                .is_some_and(terrainfile::is_terrain)
+            {
                 return Err(self.err(
                     entry.clone(),
                     &at,

@@ -42,7 +42,10 @@ pub fn make_terrain(def: &ShapeDef, dir: &Path) -> Result<Terrain, String> {
             let mut t = Vec::with_capacity(faces.len());
             for (k, f) in faces.iter().enumerate() {
                 if f.len() < 3 {
-                    return Err(format!("{name}: face {k} has {} corners, fewer than 3", f.len()));
+                    return Err(format!(
+                        "{name}: face {k} has {} corners, fewer than 3",
+                        f.len()
+                    ));
                 }
                 // A polygon is cut into a fan of triangles from its first corner.
                 t.extend((1..f.len() - 1).map(|j| [f[0], f[j], f[j + 1]]));
@@ -152,9 +155,14 @@ pub fn undulated(
         }
     }
     if !amplitude.is_finite() {
-        return Err(format!("UndulatedRaster: amplitude must be finite, got {amplitude}"));
+        return Err(format!(
+            "UndulatedRaster: amplitude must be finite, got {amplitude}"
+        ));
     }
-    let (cols, rows) = ((length / cell).round() as usize + 1, (width / cell).round() as usize + 1);
+    let (cols, rows) = (
+        (length / cell).round() as usize + 1,
+        (width / cell).round() as usize + 1,
+    );
     if cols < 2 || rows < 2 || cols.saturating_mul(rows) > 50_000_000 {
         return Err(format!(
             "UndulatedRaster: {cols} x {rows} nodes; the cell must fit at least once in the \
@@ -201,15 +209,20 @@ pub fn read_ascii_grid(text: &str) -> Result<Grid, String> {
         if key.parse::<f64>().is_ok() || key == "nan" {
             break; // the first row of values
         }
-        let value = words.next().ok_or(format!("line {}: `{key}` has no value", n + 1))?;
-        let number = value.parse::<f64>().map_err(|_| {
-            format!("line {}: `{key}` must be a number, got `{value}`", n + 1)
-        })?;
+        let value = words
+            .next()
+            .ok_or(format!("line {}: `{key}` has no value", n + 1))?;
+        let number = value
+            .parse::<f64>()
+            .map_err(|_| format!("line {}: `{key}` must be a number, got `{value}`", n + 1))?;
         let count = || -> Result<usize, String> {
             if number >= 1.0 && number.fract() == 0.0 {
                 Ok(number as usize)
             } else {
-                Err(format!("line {}: `{key}` must be a whole number >= 1, got {value}", n + 1))
+                Err(format!(
+                    "line {}: `{key}` must be a whole number >= 1, got {value}",
+                    n + 1
+                ))
             }
         };
         match key.as_str() {
@@ -236,14 +249,24 @@ pub fn read_ascii_grid(text: &str) -> Result<Grid, String> {
         lines.next();
     }
     let missing = |what: &str| format!("the header has no `{what}`");
-    let (cols, rows) = (ncols.ok_or(missing("ncols"))?, nrows.ok_or(missing("nrows"))?);
-    let (x, y) = (x.ok_or(missing("xllcorner"))?, y.ok_or(missing("yllcorner"))?);
+    let (cols, rows) = (
+        ncols.ok_or(missing("ncols"))?,
+        nrows.ok_or(missing("nrows"))?,
+    );
+    let (x, y) = (
+        x.ok_or(missing("xllcorner"))?,
+        y.ok_or(missing("yllcorner"))?,
+    );
     let cell = cell.ok_or(missing("cellsize"))?;
     if !(cell.is_finite() && cell > 0.0 && x.is_finite() && y.is_finite()) {
-        return Err(format!("cellsize must be > 0 m and the corner finite, got {cell} at ({x}, {y})"));
+        return Err(format!(
+            "cellsize must be > 0 m and the corner finite, got {cell} at ({x}, {y})"
+        ));
     }
     if cols < 2 || rows < 2 || cols.saturating_mul(rows) > 50_000_000 {
-        return Err(format!("{cols} x {rows} cells: at least 2 x 2 and at most 5e7 are read"));
+        return Err(format!(
+            "{cols} x {rows} cells: at least 2 x 2 and at most 5e7 are read"
+        ));
     }
     let mut values = Vec::with_capacity(cols * rows);
     let mut last = 0;
@@ -251,7 +274,10 @@ pub fn read_ascii_grid(text: &str) -> Result<Grid, String> {
         last = n + 1;
         for word in line.split_whitespace() {
             let v: f64 = word.parse().map_err(|_| {
-                format!("line {}: an elevation must be a number, got `{word}`", n + 1)
+                format!(
+                    "line {}: an elevation must be a number, got `{word}`",
+                    n + 1
+                )
             })?;
             if nodata == Some(v) {
                 values.push(None);
