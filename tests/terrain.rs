@@ -247,3 +247,56 @@ fn bricks_rest_on_an_undulated_slope_only_where_it_is_gentler_than_friction() {
         "energy balance error {balance} of the dissipated"
     );
 }
+
+/// The heap of `scenarios/heap-50.ron` poured with lattice seed `seed` on its board, or on the
+/// same floor as a flat raster of 2 cm cells (5000 triangles) with `raster`: the centre of mass
+/// height and the horizontal radius of gyration of the heap at 0.4 s (m).
+fn heap(seed: u32, raster: bool) -> (f64, f64) {
+    let seed_edit = format!("random_orientation_seed: {seed})");
+    let floor = "\"board\": UndulatedRaster(length: 1.0, width: 1.0, cell: 0.02, amplitude: 0.0, \
+                 wavelength: 1.0, radius: 0.001)";
+    let mut edits = vec![("random_orientation_seed: 1)", seed_edit.as_str())];
+    if raster {
+        edits.push((
+            "\"board\": Board(length: 1.0, width: 1.0, radius: 0.001)",
+            floor,
+        ));
+    }
+    let mut b = build("heap-50.ron", &edits);
+    b.sim.advance(40_000, &mut []);
+    let mut q = b.sim.world().query::<(&talus_core::Pose, &Inertia)>();
+    let p: Vec<Vector> = q.iter().map(|(p, _)| p.position).collect();
+    let n = p.len() as f64;
+    let c = p.iter().sum::<Vector>() / n;
+    let gyration = (p.iter())
+        .map(|x| (x.x - c.x).powi(2) + (x.z - c.z).powi(2))
+        .sum::<f64>()
+        / n;
+    (c.y, gyration.sqrt())
+}
+
+#[test]
+fn a_heap_on_a_mesh_floor_is_the_heap_on_a_board_within_the_seed_scatter() {
+    let (b1, b2) = (heap(1, false), heap(2, false));
+    let (m1, m2) = (heap(1, true), heap(2, true));
+    eprintln!(
+        "heap (centre height, radius of gyration, m): board {b1:.4?} {b2:.4?}, mesh {m1:.4?} \
+         {m2:.4?}"
+    );
+    // The heap is chaotic: the mesh's rounding differs from the board's in the last digits and
+    // the heaps part like two pours. Each measure of the mesh's heaps must lie within the
+    // range of the board's widened by that range on either side (the seed scatter).
+    for (name, board, mesh) in [
+        ("centre height", [b1.0, b2.0], [m1.0, m2.0]),
+        ("radius of gyration", [b1.1, b2.1], [m1.1, m2.1]),
+    ] {
+        let (lo, hi) = (board[0].min(board[1]), board[0].max(board[1]));
+        let spread = hi - lo;
+        for m in mesh {
+            assert!(
+                m > lo - spread && m < hi + spread,
+                "{name} {m} m on the mesh, {board:?} m on the board"
+            );
+        }
+    }
+}

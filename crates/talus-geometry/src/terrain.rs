@@ -84,6 +84,8 @@ pub enum TerrainError {
     /// Two triangles run along an edge the same way (their sides disagree), or an edge bounds
     /// more than two triangles.
     NotManifold { triangle: usize, a: u32, b: u32 },
+    /// More vertices, edges or triangles than a contact list can name (2^24 of each).
+    TooLarge { triangles: usize },
     /// The shape was refused.
     Shape(ShapeError),
 }
@@ -118,6 +120,11 @@ impl fmt::Display for TerrainError {
                 "triangle {triangle}: edge {a}-{b} is run the same way by another triangle \
                  (their up sides disagree) or bounds more than two triangles"
             ),
+            TerrainError::TooLarge { triangles } => write!(
+                f,
+                "{triangles} triangles: a terrain has fewer than 2^24 (16.7 million) vertices, \
+                 edges and triangles each"
+            ),
             TerrainError::Shape(e) => write!(f, "{e}"),
         }
     }
@@ -142,6 +149,13 @@ impl Terrain {
         }
         if triangles.is_empty() {
             return Err(TerrainError::Empty);
+        }
+        // Edges are about 1.5 per triangle.
+        const MOST: usize = 1 << 24;
+        if vertices.len() >= MOST || triangles.len().saturating_mul(3) / 2 >= MOST {
+            return Err(TerrainError::TooLarge {
+                triangles: triangles.len(),
+            });
         }
         if let Some(v) = vertices
             .iter()
@@ -452,4 +466,58 @@ pub fn point_triangle_distance(p: &Vector, a: &Vector, b: &Vector, c: &Vector) -
     (0..3)
         .map(|k| crate::contact::point_segment_distance(p, corners[k], corners[(k + 1) % 3]))
         .fold(Real::INFINITY, Real::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Vec<Vector>, Vec<[u32; 3]>) {
+        let v = vec![
+            Vector::new(0.0, 0.0, 0.0),
+            Vector::new(0.0, 0.0, 1.0),
+            Vector::new(1.0, 0.0, 1.0),
+            Vector::new(1.0, 0.0, 0.0),
+        ];
+        (v, vec![[0, 1, 2], [0, 2, 3]])
+    }
+
+    #[test]
+    fn a_flat_square_has_a_smooth_diagonal_and_live_borders() {
+        let (v, t) = square();
+        let terrain = Terrain::new(v, &t, 0.001, DEFAULT_SMOOTH_ANGLE).unwrap();
+        let s = &terrain.shape;
+        assert_eq!(
+            (s.vertices().len(), s.edges().len(), s.face_count()),
+            (4, 5, 2)
+        );
+        for (e, &[a, b]) in s.edges().iter().enumerate() {
+            let diagonal = [a, b] == [0, 2];
+            assert_eq!(terrain.index.live_edge(e), !diagonal, "edge {a}-{b}");
+        }
+        // Either side of the diagonal, a point is over exactly one triangle.
+        let posed = crate::posed::PosedBuffers::new(s, Vector::zeros(), Default::default());
+        let view = posed.view(s);
+        for p in [Vector::new(0.7, 0.0005, 0.3), Vector::new(0.3, 0.0005, 0.7)] {
+            let over: Vec<usize> = (0..2).filter(|&f| inside_face(&p, &view, f)).collect();
+            assert_eq!(over.len(), 1, "{p:?} over {over:?}");
+        }
+    }
+
+    #[test]
+    fn bad_triangles_are_refused() {
+        let (mut v, t) = square();
+        let e = Terrain::new(v.clone(), &[[0, 1, 1]], 0.001, 0.1).unwrap_err();
+        assert_eq!(e, TerrainError::Degenerate { triangle: 0 });
+        let e = Terrain::new(v.clone(), &[[0, 1, 2], [0, 1, 3]], 0.001, 0.1).unwrap_err();
+        assert!(
+            matches!(e, TerrainError::NotManifold { triangle: 1, .. }),
+            "{e}"
+        );
+        let e = Terrain::new(v.clone(), &[[0, 1, 7]], 0.001, 0.1).unwrap_err();
+        assert!(matches!(e, TerrainError::BadIndex { index: 7, .. }), "{e}");
+        v[2].x = Real::NAN;
+        let e = Terrain::new(v, &t, 0.001, 0.1).unwrap_err();
+        assert_eq!(e, TerrainError::NotFinite { vertex: 2 });
+    }
 }

@@ -86,6 +86,7 @@ pub fn make_terrain(def: &ShapeDef, dir: &Path) -> Result<Terrain, String> {
 
 /// A regular grid of elevations: `values[row * cols + col]` (m; `None`: no data), row 0 at the
 /// smallest z (the north edge of a raster file), column 0 at the smallest x.
+#[derive(Clone, Debug)]
 pub struct Grid {
     /// Columns and rows.
     pub cols: usize,
@@ -305,4 +306,45 @@ pub fn read_ascii_grid(text: &str) -> Result<Grid, String> {
         cell,
         values,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GRID: &str = "ncols 3\nnrows 2\nxllcorner 10\nyllcorner 20\ncellsize 0.5\n\
+                        NODATA_value -9999\n1 2 3\n4 5 -9999\n";
+
+    #[test]
+    fn an_ascii_grid_becomes_triangles_facing_up() {
+        let g = read_ascii_grid(GRID).unwrap();
+        assert_eq!((g.cols, g.rows, g.cell), (3, 2, 0.5));
+        // Cell centres: x east from 10.25; the first row is the north one, at z = -(20.75).
+        assert_eq!(g.origin, (10.25, -20.75));
+        let (v, t) = g.triangles();
+        assert_eq!(v.len(), 5); // one no-data node left out
+        assert_eq!(t.len(), 2); // the square with it left out
+        for tri in &t {
+            let [a, b, c] = tri.map(|i| v[i as usize]);
+            assert!((b - a).cross(&(c - a)).y > 0.0, "faces +y");
+        }
+        // The northmost row's first value at the smallest z.
+        assert_eq!(v[0], Vector::new(10.25, 1.0, -20.75));
+    }
+
+    #[test]
+    fn bad_grids_are_refused_with_their_line() {
+        let short = GRID.replace("4 5 -9999", "4 5");
+        assert!(read_ascii_grid(&short)
+            .unwrap_err()
+            .contains("5 elevations read"));
+        let word = GRID.replace("4 5", "4 x");
+        assert!(read_ascii_grid(&word).unwrap_err().starts_with("line 8:"));
+        let header = GRID.replace("cellsize", "cellsise");
+        assert!(read_ascii_grid(&header)
+            .unwrap_err()
+            .contains("line 5: unknown header"));
+        let inf = GRID.replace("4 5", "4 inf");
+        assert!(read_ascii_grid(&inf).unwrap_err().contains("not finite"));
+    }
 }
