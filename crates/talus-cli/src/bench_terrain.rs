@@ -35,6 +35,9 @@ struct TerrainBench {
     posed_vertices_bytes_per_triangle: f64,
     /// Building the terrain (triangles, topology, hierarchy), s.
     terrain_build_s: f64,
+    /// Share of the wall time in the level-1 rebuilds and in the contacts, boards then terrain.
+    share_list_rebuild: (f64, f64),
+    share_contacts: (f64, f64),
     /// Candidate and active sub-contacts at the end, boards then terrain.
     board_subcontacts: (usize, usize),
     terrain_subcontacts: (usize, usize),
@@ -107,6 +110,7 @@ pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String
     // One step each outside the timing: it lays out the arrays and lists every pair.
     boards.advance(1, &mut []);
     terrain.advance(1, &mut []);
+    let (b0, t0) = (boards.phase_times(), terrain.phase_times());
     let (mut board_wall, mut terrain_wall) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         for (sim, walls) in [
@@ -120,6 +124,11 @@ pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String
     }
     let least = |w: &[f64]| w.iter().copied().fold(f64::INFINITY, f64::min) / opts.steps as f64;
     let (b, t) = (least(&board_wall), least(&terrain_wall));
+    let (b1, t1) = (boards.phase_times(), terrain.phase_times());
+    let (bw, tw) = (
+        board_wall.iter().sum::<f64>(),
+        terrain_wall.iter().sum::<f64>(),
+    );
     let result = TerrainBench {
         bodies: boards.free_body_count(),
         steps: opts.steps,
@@ -135,6 +144,14 @@ pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String
         posed_vertices_bytes_per_triangle: (nv * std::mem::size_of::<talus_core::Vector>()) as f64
             / count as f64,
         terrain_build_s,
+        share_list_rebuild: (
+            (b1.rebuild - b0.rebuild).as_secs_f64() / bw,
+            (t1.rebuild - t0.rebuild).as_secs_f64() / tw,
+        ),
+        share_contacts: (
+            (b1.contacts - b0.contacts).as_secs_f64() / bw,
+            (t1.contacts - t0.contacts).as_secs_f64() / tw,
+        ),
         board_subcontacts: boards.subcontact_counts(),
         terrain_subcontacts: terrain.subcontact_counts(),
     };

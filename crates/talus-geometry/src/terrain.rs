@@ -429,26 +429,33 @@ impl TerrainIndex {
         }
     }
 
-    /// A lower bound (m) of the distance from `p` (world) to the core of `terrain` (posed),
-    /// exact when under `limit` (m); `limit` when no triangle comes within it.
+    /// The distance (m) from `p` (world) to the core of `terrain` (posed) where it is at least
+    /// `near` (m) and under `limit`; `limit` (a lower bound) when no triangle comes within it;
+    /// and some distance under `near` where one does (the search stops at the first: a level-1
+    /// search only needs to know that the body is near).
     pub fn distance_bound(
         &self,
         terrain: &PosedShape,
         p: &Vector,
+        near: Real,
         limit: Real,
         scratch: &mut Vec<u32>,
     ) -> Real {
         let local = terrain.to_local(p);
         let half = Vector::repeat(limit);
-        self.triangles_in_box(local - half, local + half, scratch);
+        scratch.clear();
+        let query = Aabb::new(Point::from(local - half), Point::from(local + half));
+        scratch.extend(self.bvh.intersect_aabb(&query));
         let v = terrain.shape.vertices();
-        scratch
-            .iter()
-            .map(|&t| {
-                let [a, b, c] = [0, 1, 2].map(|k| v[terrain.shape.face(t as usize)[k] as usize]);
-                point_triangle_distance(&local, &a, &b, &c)
-            })
-            .fold(limit, Real::min)
+        let mut d = limit;
+        for &t in scratch.iter() {
+            let [a, b, c] = [0, 1, 2].map(|k| v[terrain.shape.face(t as usize)[k] as usize]);
+            d = d.min(point_triangle_distance(&local, &a, &b, &c));
+            if d < near {
+                break;
+            }
+        }
+        d
     }
 }
 

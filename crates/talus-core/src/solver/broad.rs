@@ -135,11 +135,12 @@ pub(crate) fn find_pairs(
             let ss = &entry.shape;
             let posed = feats.view(s, &bodies[s], ss);
             let distance = match &entry.terrain {
-                // Looked for among the triangles within a few margins (beyond, the slack is
-                // taken as what that leaves: a lower bound).
+                // Looked for among the triangles within two margins (beyond, the slack is
+                // taken as what that leaves: a lower bound), and only until one is near enough
+                // to pair.
                 Some(t) => {
-                    let limit = reach(bi) + ss.radius() + 4.0 * margin;
-                    t.distance_bound(&posed, &bi.pos, limit, near)
+                    let pairs = reach(bi) + ss.radius() + margin;
+                    t.distance_bound(&posed, &bi.pos, pairs, pairs + margin, near)
                 }
                 None => point_core_distance(&bi.pos, &posed),
             };
