@@ -7,6 +7,7 @@
 
 pub mod contact;
 pub mod hull;
+pub mod listing;
 pub mod mass;
 pub mod math;
 pub mod mesh;
@@ -14,6 +15,7 @@ pub mod posed;
 pub mod separation;
 pub mod shape;
 pub mod solid;
+pub mod terrain;
 
 pub use contact::{Candidate, CandidateScratch, Listed, SubContactGeometry, SubContactKind};
 pub use hull::{convex_hull, HullError};
@@ -22,3 +24,4 @@ pub use math::{Real, Rotation, Vector};
 pub use mesh::{mesh_block, MeshError};
 pub use posed::PosedShape;
 pub use shape::{ShapeError, SpheroPolyhedron};
+pub use terrain::{Terrain, TerrainError, TerrainIndex, TerrainScratch};
