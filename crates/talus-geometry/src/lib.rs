@@ -6,6 +6,7 @@
 //! edge-edge and vertex-face. Every length is in metres.
 
 pub mod contact;
+pub mod edges;
 pub mod hull;
 pub mod listing;
 pub mod mass;

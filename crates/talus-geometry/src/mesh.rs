@@ -6,6 +6,7 @@
 //! face's plane). It is then its own convex hull, which is how it is built: the coplanar
 //! triangles a mesh file splits a face into are merged as for a hull of points.
 
+use crate::edges::EdgeFault;
 use crate::hull::{convex_hull, HullError};
 use crate::math::{Real, Vector};
 use crate::shape::SpheroPolyhedron;
@@ -116,33 +117,18 @@ pub fn mesh_block(
 
 /// Every directed edge once, and its reverse once, in another face.
 fn check_closed(faces: &[Vec<u32>]) -> Result<(), MeshError> {
-    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
-    for (k, f) in faces.iter().enumerate() {
-        for j in 0..f.len() {
-            let (a, b) = (f[j], f[(j + 1) % f.len()]);
-            if directed.insert((a, b), k).is_some() {
-                return Err(MeshError::NotManifold {
-                    face: k,
-                    a: a as usize,
-                    b: b as usize,
-                });
-            }
-        }
-    }
-    // In face order, so that the first hole reported is the first in the file.
-    for (k, f) in faces.iter().enumerate() {
-        for j in 0..f.len() {
-            let (a, b) = (f[j], f[(j + 1) % f.len()]);
-            if !directed.contains_key(&(b, a)) {
-                return Err(MeshError::Open {
-                    face: k,
-                    a: a as usize,
-                    b: b as usize,
-                });
-            }
-        }
-    }
-    Ok(())
+    crate::edges::check_closed(faces.iter().map(Vec::as_slice)).map_err(|e| match e {
+        EdgeFault::SameWay { face, a, b, .. } => MeshError::NotManifold {
+            face,
+            a: a as usize,
+            b: b as usize,
+        },
+        EdgeFault::Open { face, a, b } => MeshError::Open {
+            face,
+            a: a as usize,
+            b: b as usize,
+        },
+    })
 }
 
 /// Outward (positive enclosed volume) and no vertex in front of a face plane.

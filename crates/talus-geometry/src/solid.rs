@@ -3,9 +3,9 @@
 //! all four for a core with several faces; a shape that breaks one of them would be accepted by
 //! the face-by-face checks of [`SpheroPolyhedron::new`] and then give wrong contacts.
 
+use crate::edges::{check_closed, EdgeFault};
 use crate::math::{Real, Vector};
 use crate::shape::SpheroPolyhedron;
-use std::collections::HashMap;
 
 /// Signed volume (m^3) of the core, positive when its faces are counter-clockwise seen from
 /// outside (the divergence theorem over the fan triangles of each face).
@@ -31,28 +31,20 @@ pub fn check_solid(s: &SpheroPolyhedron) -> Result<(), String> {
         return Ok(());
     }
     let v = s.vertices();
-    // Closed and consistently oriented: every directed edge of a face appears once, and its
-    // reverse once, in another face.
-    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
-    for f in 0..s.face_count() {
-        let face = s.face(f);
-        for k in 0..face.len() {
-            let e = (face[k], face[(k + 1) % face.len()]);
-            if let Some(g) = directed.insert(e, f) {
-                return Err(format!(
-                    "faces {g} and {f} both run along edge {} -> {} in the same direction: \
-                     faces must be counter-clockwise seen from outside",
-                    e.0, e.1
-                ));
-            }
-        }
-    }
-    for (&(a, b), &f) in &directed {
-        if !directed.contains_key(&(b, a)) {
+    let faces = (0..s.face_count()).map(|f| s.face(f));
+    match check_closed(faces) {
+        Ok(()) => {}
+        Err(EdgeFault::SameWay { first, face, a, b }) => {
             return Err(format!(
-                "the polyhedron is open: edge {a} - {b} of face {f} bounds no other face \
+                "faces {first} and {face} both run along edge {a} -> {b} in the same direction: \
+                 faces must be counter-clockwise seen from outside"
+            ))
+        }
+        Err(EdgeFault::Open { face, a, b }) => {
+            return Err(format!(
+                "the polyhedron is open: edge {a} - {b} of face {face} bounds no other face \
                  (a solid's every edge bounds two faces)"
-            ));
+            ))
         }
     }
     let scale = v
