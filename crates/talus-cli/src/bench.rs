@@ -31,6 +31,9 @@ pub struct BenchOptions {
     /// With a number of triangles: the boards and a terrain of that many triangles timed side
     /// by side (`talus bench --terrain N`, [`crate::bench_terrain`]).
     pub terrain: Option<usize>,
+    /// The terrain's raster cell (m): the terrain then grows to hold its triangles at that
+    /// resolution; `None`: it covers the board's 8 x 8 m and its cell shrinks as they grow.
+    pub terrain_cell: Option<f64>,
 }
 
 /// What `talus bench` prints.

@@ -22,6 +22,8 @@ struct TerrainBench {
     threads: usize,
     triangles: usize,
     raster_cell_m: f64,
+    /// Side of the square terrain (m): 8, the board's, unless `--terrain-cell` grew it.
+    raster_side_m: f64,
     /// Wall time (s) of each round of `steps` steps, boards then terrain, alternating.
     board_wall_s: Vec<f64>,
     terrain_wall_s: Vec<f64>,
@@ -43,15 +45,23 @@ struct TerrainBench {
     terrain_subcontacts: (usize, usize),
 }
 
-/// The bench's board as a flat raster of about `triangles` triangles: the same 8 x 8 m plane.
-fn raster(triangles: usize) -> (String, f64) {
-    let cell = (128.0 / triangles.max(2) as f64).sqrt();
+/// The bench's board as a flat raster of about `triangles` triangles, on the same plane and
+/// centred where the board is: over the board's 8 x 8 m (the cell shrinking as the triangles
+/// grow) or, with a `cell` (m), as large a square as they make at that cell. Returns the shape,
+/// its cell and its side (m).
+fn raster(triangles: usize, cell: Option<f64>) -> (String, f64, f64) {
+    let squares = (triangles.max(2) / 2) as f64;
+    let (cell, side) = match cell {
+        Some(c) => (c, (squares.sqrt() * c).max(8.0)),
+        None => (8.0 / squares.sqrt(), 8.0),
+    };
     (
         format!(
-            "UndulatedRaster(length: 8.0, width: 8.0, cell: {cell:e}, amplitude: 0.0, \
+            "UndulatedRaster(length: {side:e}, width: {side:e}, cell: {cell:e}, amplitude: 0.0, \
              wavelength: 1.0, radius: 0.001)"
         ),
         cell,
+        side,
     )
 }
 
@@ -59,7 +69,13 @@ fn raster(triangles: usize) -> (String, f64) {
 pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String> {
     let (n, pm, sm) = (opts.bodies, opts.pair_margin, opts.subcontact_margin);
     let board_text = scenario_text(n, pm, sm, None);
-    let (shape, cell) = raster(triangles);
+    if opts
+        .terrain_cell
+        .is_some_and(|c| !(c > 0.0 && c.is_finite()))
+    {
+        return Err("--terrain-cell must be a positive length (m)".into());
+    }
+    let (shape, cell, side) = raster(triangles, opts.terrain_cell);
     let board = "Board(length: 8.0, width: 8.0, radius: 0.001)";
     assert!(board_text.contains(board), "the bench's board");
     let terrain_text = board_text.replace(board, &shape);
@@ -135,6 +151,7 @@ pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String
         threads: boards.threads(),
         triangles: count,
         raster_cell_m: cell,
+        raster_side_m: side,
         board_wall_s: board_wall,
         terrain_wall_s: terrain_wall,
         board_s_per_step: b,

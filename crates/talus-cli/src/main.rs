@@ -98,6 +98,10 @@ enum Command {
         /// triangle.
         #[arg(long, value_parser = clap::value_parser!(u64).range(2..=50_000_000))]
         terrain: Option<u64>,
+        /// With --terrain: the raster's cell (m), the terrain grown beyond the 8 x 8 m board to
+        /// hold the triangles (default: the board's area, the cell shrinking as they grow).
+        #[arg(long, requires = "terrain")]
+        terrain_cell: Option<f64>,
         /// Level-1 Verlet margin (m).
         #[arg(long, default_value_t = 5e-3)]
         pair_margin: f64,
@@ -157,6 +161,7 @@ fn main() -> ExitCode {
             subcontact_margin,
             rolling,
             terrain,
+            terrain_cell,
         } => {
             let opts = talus::bench::BenchOptions {
                 bodies: bodies as usize,
@@ -167,6 +172,7 @@ fn main() -> ExitCode {
                 subcontact_margin,
                 rolling,
                 terrain: terrain.map(|t| t as usize),
+                terrain_cell,
             };
             match talus::bench::bench(&opts) {
                 Ok(()) => ExitCode::SUCCESS,
