@@ -178,3 +178,26 @@ pub fn bench_terrain(opts: &BenchOptions, triangles: usize) -> Result<(), String
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::raster;
+
+    /// Two triangles per square cell: the side over the cell, squared, times two.
+    fn triangles(side: f64, cell: f64) -> f64 {
+        2.0 * (side / cell).powi(2)
+    }
+
+    #[test]
+    fn the_raster_holds_the_triangles_asked_for_over_the_board_or_at_its_cell() {
+        let (_, cell, side) = raster(1_000_000, None);
+        assert_eq!(side, 8.0);
+        assert!((triangles(side, cell) / 1e6 - 1.0).abs() < 1e-9);
+        let (text, cell, side) = raster(1_000_000, Some(0.0358));
+        assert_eq!(cell, 0.0358);
+        assert!((triangles(side, cell) / 1e6 - 1.0).abs() < 1e-9);
+        assert!(text.contains(&format!("length: {side:e}")));
+        // Never smaller than the board it replaces.
+        assert_eq!(raster(100, Some(0.01)).2, 8.0);
+    }
+}
