@@ -136,8 +136,8 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     assert!(err.contains("bodies 0 and 1 overlap by"), "{err}");
     // Closed form: contact after a free fall of h = 50 mm, at t0 = sqrt(2h/g), speed v0 = g t0;
     // then the overlap x grows as v0 t + g t^2 / 2 less the spring's k x^2 t^2 / (2m)-order
-    // correction (under 1 % over 1.8 mm), so it passes 0.9 x 2 mm at t0 + t1.
-    let (g, h, x) = (9.81_f64, 0.05, 0.9 * 2e-3);
+    // correction (about 1 % over 2 mm), so it passes 0.98 x 2 mm at t0 + t1.
+    let (g, h, x) = (9.81_f64, 0.05, 0.98 * 2e-3);
     let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
     let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
     let expected = ((t0 + t1) / 1e-5).ceil() as i64;

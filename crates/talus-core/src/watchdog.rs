@@ -35,8 +35,9 @@ pub struct WatchdogSettings {
     /// What a failed check does.
     pub action: Action,
     /// Largest overlap of two bodies, as a fraction of the sum of their sweeping radii, the
-    /// overlap at which their cores touch (dimensionless; the default 0.9 stops 0.2 mm before
-    /// two 1 mm-rounded cores meet, where the contact would be lost).
+    /// overlap at which their cores touch (dimensionless; the default 0.98 stops 0.04 mm before
+    /// two 1 mm-rounded cores meet, where the contact would be lost: a gap no contact under
+    /// 4 m/s of normal approach crosses in one step of 1e-5 s).
     pub overlap_fraction: Real,
     /// Largest |balance error| as a fraction of the energy released (J/J).
     pub energy_error: Real,
@@ -49,7 +50,7 @@ impl Default for WatchdogSettings {
     fn default() -> Self {
         WatchdogSettings {
             action: Action::Stop,
-            overlap_fraction: 0.9,
+            overlap_fraction: 0.98,
             energy_error: 0.1,
             domain: None,
         }

@@ -137,7 +137,7 @@ pub struct WatchdogDef {
     #[serde(default)]
     pub action: WatchdogAction,
     /// Largest overlap of two bodies as a fraction of the sum of their sweeping radii, the
-    /// overlap at which their cores touch (default 0.9).
+    /// overlap at which their cores touch (default 0.98).
     #[serde(default)]
     pub overlap_fraction: Option<f64>,
     /// Largest energy balance error as a fraction of the energy released (default 0.1).
