@@ -279,3 +279,49 @@ fn a_state_made_non_finite_stops_the_step_loop_at_the_next_step() {
     );
     assert!(!trip.finite);
 }
+
+#[test]
+fn bodies_starting_inside_a_terrain_are_reported_before_the_first_step() {
+    // The board as a flat raster of 1 cm cells (5000 triangles, core at y = 0, swept by 1 mm):
+    // the start check searches it through its hierarchy, near each body only.
+    let raster = "\"board\": UndulatedRaster(length: 0.5, width: 0.5, cell: 0.01, amplitude: 0.0, \
+                  wavelength: 1.0, radius: 0.001)";
+    let board = "\"board\": Board(length: 0.5, width: 0.5, radius: 0.001)";
+    let at = |y: &str| format!("position: (0.0, {y}, 0.0)");
+    let short = ("duration: 0.25,", "duration: 0.005,");
+    // Centre on the surface: inside the terrain's rounding.
+    let inside = at("0.0");
+    let path = edited(
+        "brick-drop.ron",
+        &[(board, raster), (BRICK_AT, &inside), short],
+        "in-terrain",
+    );
+    let (code, err, _) = run(&path);
+    assert_eq!(code, STOPPED, "{err}");
+    assert!(
+        err.contains("the centre of body 1") && err.contains("inside body 0"),
+        "{err}"
+    );
+    // The brick's core 0.1 mm above the terrain's: an overlap of 1.9 mm, over 0.9 of the two
+    // roundings (1.8 mm).
+    let sunk = at("0.0031");
+    let path = edited(
+        "brick-drop.ron",
+        &[(board, raster), (BRICK_AT, &sunk), short],
+        "sunk-in-terrain",
+    );
+    let (code, err, out) = run(&path);
+    assert_eq!(code, STOPPED, "{err}");
+    assert!(err.contains("(overlap) at t = 0 s"), "{err}");
+    assert!(err.contains("before the first step"), "{err}");
+    assert!(!out.join("energy.csv").exists(), "nothing ran");
+    // Overlapping by 0.5 mm, under the limit: it starts (and is pushed out).
+    let touching = at("0.0045");
+    let path = edited(
+        "brick-drop.ron",
+        &[(board, raster), (BRICK_AT, &touching), short],
+        "on-terrain",
+    );
+    let (code, err, _) = run(&path);
+    assert_eq!(code, 0, "{err}");
+}

@@ -460,12 +460,27 @@ impl Watchdog {
             }
             let (sa, sb) = (sim.shape(a.shape), sim.shape(b.shape));
             let (pa, pb) = (a.posed.view(sa), b.posed.view(sb));
-            let found = all_contacts_brute_force(&pa, &pb);
+            // A terrain is searched through its hierarchy, near the other body only (every
+            // feature pair of 80 000 triangles against each of 20 000 blocks takes hours).
+            let (ta, tb) = (sim.terrain(a.shape), sim.terrain(b.shape));
+            let found = match (ta, tb) {
+                (_, Some(t)) => t.contacts_with(&pb, &pa),
+                (Some(t), None) => t.contacts_with(&pa, &pb),
+                (None, None) => all_contacts_brute_force(&pa, &pb),
+            };
             let deepest = found.iter().map(|(_, g)| g.overlap).fold(0.0, Real::max);
             // A core cut through by another (a board through a brick) has no overlapping
             // features: the centre of a free body within the other body is the sign.
-            for (x, y, other, sother) in [(a, b, &pb, sb), (b, a, &pa, sa)] {
-                if !x.support && point_core_distance(&x.centre, other) <= sother.radius() {
+            for (x, y, other, sother, t) in [(a, b, &pb, sb, tb), (b, a, &pa, sa, ta)] {
+                let r = sother.radius();
+                let within = |x: &Item| match t {
+                    // The distance to the nearest triangle, from those within 2 r only.
+                    Some(t) => {
+                        t.distance_bound(other, &x.centre, r, 2.0 * r + 1e-9, &mut Vec::new()) <= r
+                    }
+                    None => point_core_distance(&x.centre, other) <= r,
+                };
+                if !x.support && within(x) {
                     let index = index_of(sim);
                     let i = |e| index.get(&e).copied().unwrap_or(usize::MAX);
                     return Err(Trip {

@@ -25,8 +25,8 @@
 //! and corners and deduplicate contacts afterwards (or transfer histories between triangles);
 //! one shared topology makes that unnecessary here.
 
-use crate::contact::inside_face;
-use crate::listing::Subset;
+use crate::contact::{evaluate, inside_face, Candidate, CandidateScratch, SubContactGeometry};
+use crate::listing::{candidates_among, Subset};
 use crate::math::{Real, Vector};
 use crate::posed::PosedShape;
 use crate::shape::{ShapeError, SpheroPolyhedron, NONE};
@@ -427,6 +427,36 @@ impl TerrainIndex {
             edges,
             faces: triangles,
         }
+    }
+
+    /// Every active sub-contact between `terrain` (posed, the shape of this index) and `other`
+    /// (posed), terrain first, among the terrain's live features near `other`: what the
+    /// solver's lists hold at zero margin, found through the hierarchy. A search over every
+    /// feature pair (`contact::all_contacts_brute_force`) costs the terrain's whole size per
+    /// body: hours for 20 000 blocks on 80 000 triangles.
+    pub fn contacts_with(
+        &self,
+        terrain: &PosedShape,
+        other: &PosedShape,
+    ) -> Vec<(Candidate, SubContactGeometry)> {
+        let mut scratch = TerrainScratch::default();
+        let reach = terrain.shape.radius() + other.shape.radius();
+        let near = self.near(terrain, other, reach, &mut scratch);
+        let mut listed = Vec::new();
+        let mut geometry = CandidateScratch::default();
+        candidates_among(
+            terrain,
+            Some(near),
+            other,
+            None,
+            0.0,
+            &mut listed,
+            &mut geometry,
+        );
+        listed
+            .into_iter()
+            .filter_map(|l| evaluate(terrain, other, l.candidate).map(|g| (l.candidate, g)))
+            .collect()
     }
 
     /// The distance (m) from `p` (world) to the core of `terrain` (posed) where it is at least
