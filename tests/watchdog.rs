@@ -302,9 +302,9 @@ fn bodies_starting_inside_a_terrain_are_reported_before_the_first_step() {
         err.contains("the centre of body 1") && err.contains("inside body 0"),
         "{err}"
     );
-    // The brick's core 0.1 mm above the terrain's: an overlap of 1.9 mm, over 0.9 of the two
-    // roundings (1.8 mm).
-    let sunk = at("0.0031");
+    // The brick's core 0.02 mm above the terrain's: an overlap of 1.98 mm, over 0.98 of the
+    // two roundings (1.96 mm).
+    let sunk = at("0.00302");
     let path = edited(
         "brick-drop.ron",
         &[(board, raster), (BRICK_AT, &sunk), short],
