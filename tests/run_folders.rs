@@ -95,7 +95,25 @@ fn a_killed_run_resumed_into_its_folder_ends_with_the_uninterrupted_outputs() {
         assert!(t0.elapsed() < Duration::from_secs(60), "no checkpoint came");
         std::thread::sleep(Duration::from_millis(5));
     }
-    std::thread::sleep(Duration::from_millis(100)); // a few samples past the checkpoint
+    // Then once the front observer has written a row past it (polled, not slept for: on a
+    // loaded machine 100 ms may pass without a step), so that there are rows to drop.
+    let past = || -> Option<bool> {
+        let at = talus_scenario::checkpoint::read(&checkpoint).ok()?.time;
+        let front = std::fs::read_to_string(killed.join("front.csv")).ok()?;
+        let complete = &front[..front.rfind('\n')? + 1];
+        let last = talus_obs_front::parse(complete, "front.csv")
+            .ok()?
+            .last()?
+            .time;
+        Some(last > at)
+    };
+    while past() != Some(true) && !killed.join("final.json").exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no row came past the checkpoint"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
     child.kill().unwrap(); // SIGKILL
     let status = child.wait().unwrap();
     assert!(!status.success());
