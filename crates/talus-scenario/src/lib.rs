@@ -120,6 +120,15 @@ impl Loaded {
             message: message.into(),
         }
     }
+
+    /// The error for a support `name` the scenario does not define, listing those it does.
+    fn unknown_support(&self, entry: &str, needles: &[&str], name: &str) -> ScenarioError {
+        let known: Vec<_> = (self.scenario.supports.iter())
+            .map(|d| d.name.as_str())
+            .collect();
+        let message = format!("unknown support `{name}`; defined: {}", known.join(", "));
+        self.err(entry.into(), needles, message)
+    }
 }
 
 /// `s` between double quotes, as a name is written in the scenario's text.

@@ -51,17 +51,7 @@ impl Loaded {
         }
         for f in &t.fixed {
             if !self.scenario.supports.iter().any(|d| &d.name == f) {
-                let known: Vec<_> = self
-                    .scenario
-                    .supports
-                    .iter()
-                    .map(|d| d.name.as_str())
-                    .collect();
-                return Err(self.err(
-                    "tilt.fixed".into(),
-                    &["tilt", &quoted(f)],
-                    format!("unknown support `{f}`; defined: {}", known.join(", ")),
-                ));
+                return Err(self.unknown_support("tilt.fixed", &["tilt", &quoted(f)], f));
             }
         }
         let r = Rotation::from_axis_angle(&Vector::z_axis(), t.degrees.to_radians());

@@ -100,17 +100,8 @@ impl Loaded {
                 m.amplitude = tilt.vector(m.amplitude);
             }
             if !sim.set_oscillation(name, Some(m)) {
-                let known: Vec<_> = self
-                    .scenario
-                    .supports
-                    .iter()
-                    .map(|d| d.name.as_str())
-                    .collect();
-                return Err(self.err(
-                    "preparation.vibration.supports".into(),
-                    &["preparation", "vibration", &quoted(name)],
-                    format!("unknown support `{name}`; defined: {}", known.join(", ")),
-                ));
+                let needles = ["preparation", "vibration", &quoted(name)];
+                return Err(self.unknown_support("preparation.vibration.supports", &needles, name));
             }
         }
         Ok(Some(motion.end))
