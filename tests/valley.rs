@@ -71,10 +71,11 @@ fn a_reduced_valley_comes_to_rest_on_the_raster_with_its_budget_closed() {
     assert_eq!(summary["at_rest"], true, "{summary}");
 
     // The budget: the largest |potential + kinetic + stored + dissipated - initial| over the
-    // run, over the energy released. Measured 2.1e-4 (docs/geometry.md); the tolerance 1e-2 is
-    // that of the families' runs, ten times under the watchdog's 0.1.
+    // run, over the energy released. Measured 2.1e-4 (docs/geometry.md), the same on any thread
+    // count; the tolerance is five times that: a change of the integration or of the ledger
+    // that costs more is caught.
     let err = summary["energy_balance_error"].as_f64().unwrap();
-    assert!(err < 1e-2, "energy balance error {err}");
+    assert!(err < 1e-3, "energy balance error {err}");
 
     // The ground's dissipation is booked: the granite-ground pair holds normal and friction
     // losses, and most of the total (the blocks fall onto the ground; few touch each other).
