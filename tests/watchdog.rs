@@ -177,6 +177,59 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
 }
 
 #[test]
+fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
+    // The soft contact above, its overlap check warning only: the run goes on, and summary.json
+    // says when the overlap first passed 0.98 of the sum of the radii (the closed form above)
+    // and how deep it went (never beyond 1, where the cores meet and the contact is lost).
+    let path = edited(
+        "brick-drop.ron",
+        &[
+            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
+            (
+                "duration: 0.25,",
+                "duration: 0.15, watchdog: (overlap_action: Warn),",
+            ),
+        ],
+        "soft-overlap-warn",
+    );
+    let (code, err, out) = run(&path);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(err.matches("warning: watchdog (overlap)").count(), 1, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rec = &summary["deepest_overlap"];
+    let (g, h, x) = (9.81_f64, 0.05, 0.98 * 2e-3);
+    let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
+    let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
+    let first = rec["first_beyond_at"].as_f64().expect("a first step beyond");
+    assert!((first - (t0 + t1)).abs() <= 5e-5, "first beyond at {first} s, expected {} s", t0 + t1);
+    let deepest = rec["deepest"].as_f64().unwrap();
+    assert!((0.98..=1.0).contains(&deepest), "deepest {deepest}");
+    // The cores meet 0.04 mm further, crossed at about 1 m/s in a few steps: then the contact
+    // is gone and the brick falls through, so only a few steps are beyond.
+    let beyond = rec["steps_beyond"].as_u64().unwrap();
+    assert!((1..=20).contains(&beyond), "{beyond} steps beyond");
+    assert_eq!(summary["overlap_threshold"].as_f64(), Some(0.98));
+    // The domain check still stops the run: the brick that fell through leaves a domain whose
+    // floor is 0.1 m below the board.
+    let path = edited(
+        "brick-drop.ron",
+        &[
+            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
+            (
+                "duration: 0.25,",
+                "duration: 0.25, watchdog: (overlap_action: Warn, \
+                 domain: ((-1, -0.1, -1), (1, 1, 1))),",
+            ),
+        ],
+        "soft-overlap-warn-domain",
+    );
+    let (code, err, _) = run(&path);
+    assert_eq!(code, STOPPED, "{err}");
+    assert!(err.contains("watchdog (domain)"), "{err}");
+}
+
+#[test]
 fn a_brick_leaving_the_domain_is_stopped() {
     // The brick falls below y = 0.02 m, the floor of this domain, before it reaches the board.
     let path = edited(

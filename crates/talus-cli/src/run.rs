@@ -54,6 +54,10 @@ struct Summary {
     subcontacts: (usize, usize),
     /// Wall-clock seconds the watchdog's checks took (docs/robustness.md).
     watchdog_s: f64,
+    /// The deepest overlaps of the run, watched at every step (fractions of the sum of the two
+    /// sweeping radii; times in s), and the watchdog's threshold they are counted against.
+    deepest_overlap: talus_core::watchdog::OverlapRecord,
+    overlap_threshold: f64,
     /// Largest |potential + kinetic + stored + dissipated - initial| over the samples, as a
     /// fraction of the initial potential energy relative to the lowest point reached (J/J).
     energy_balance_error: Option<f64>,
@@ -119,7 +123,9 @@ fn drive_with_bar(
         initial_potential: now.potential,
         worst_balance: 0.0,
         energy_drop: 0.0,
+        overlaps: Default::default(),
     });
+    sim.set_overlap_record(record.overlaps);
     let start_total = record.initial_total;
     let (mut worst, mut drop): (f64, f64) = (record.worst_balance, record.energy_drop);
     let released = std::cell::Cell::new(drop);
@@ -174,6 +180,7 @@ fn drive_with_bar(
         snap.run = Some(RunRecord {
             worst_balance: worst,
             energy_drop: drop,
+            overlaps: sim.overlap_record(),
             ..record
         });
         snap.observers = names
@@ -240,7 +247,7 @@ fn trip(
     out_dir: &Path,
     last_good: Option<&talus_core::snapshot::Snapshot>,
 ) -> Result<(), SimulationError> {
-    if dog.action() == Action::Warn {
+    if dog.action_of(t.check) == Action::Warn {
         eprintln!("talus: warning: {t} (the scenario's watchdog warns only)");
         return Ok(());
     }
@@ -543,6 +550,8 @@ fn run_in(
         },
         subcontacts: built.sim.subcontact_counts(),
         watchdog_s,
+        deepest_overlap: built.sim.overlap_record(),
+        overlap_threshold: built.watchdog.overlap_fraction,
         energy_balance_error: (drop > 0.0).then(|| worst / drop),
         final_budget: built.sim.budget(),
         packing,

@@ -171,6 +171,9 @@ pub struct RunRecord {
     pub worst_balance: Real,
     /// Largest energy drop so far (J): released potential or dissipated energy.
     pub energy_drop: Real,
+    /// The deepest overlaps so far (absent from checkpoints written before it was kept).
+    #[serde(default)]
+    pub overlaps: crate::watchdog::OverlapRecord,
 }
 
 fn a3(v: &Vector) -> [Real; 3] {

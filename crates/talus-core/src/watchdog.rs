@@ -34,6 +34,10 @@ pub enum Action {
 pub struct WatchdogSettings {
     /// What a failed check does.
     pub action: Action,
+    /// What a failed overlap check does (`None`: as `action`). A study of a law that crushes a
+    /// contact at times (the paper's soft unloading line under a pile-up) warns on the overlap
+    /// while the other checks still stop, and reads the overlap's [`OverlapRecord`] instead.
+    pub overlap_action: Option<Action>,
     /// Largest overlap of two bodies, as a fraction of the sum of their sweeping radii, the
     /// overlap at which their cores touch (dimensionless; the default 0.98 stops 0.04 mm before
     /// two 1 mm-rounded cores meet, where the contact would be lost: a gap no contact under
@@ -50,6 +54,7 @@ impl Default for WatchdogSettings {
     fn default() -> Self {
         WatchdogSettings {
             action: Action::Stop,
+            overlap_action: None,
             overlap_fraction: 0.98,
             energy_error: 0.1,
             domain: None,
@@ -96,6 +101,38 @@ pub struct StepGuard {
     /// Whether a failure ends [`Simulation::advance`] at the step where it happened (a stopping
     /// watchdog), or only is kept for the next output time (a warning one).
     pub stop: bool,
+    /// The same for a failure of the overlap check.
+    pub stop_on_overlap: bool,
+}
+
+/// The deepest overlaps of a run, watched at every step (the step guard's pass, no extra
+/// cost): what a run whose overlap check only warns tells of its contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OverlapRecord {
+    /// Deepest overlap of two bodies as a fraction of the sum of their sweeping radii (at 1
+    /// their cores meet and the contact is lost; it cannot be seen beyond).
+    pub deepest: Real,
+    /// Simulated time of the deepest overlap (s).
+    pub deepest_at: Real,
+    /// Steps after which some overlap exceeded the watchdog's `overlap_fraction`.
+    pub steps_beyond: u64,
+    /// Simulated time of the first of those steps (s).
+    pub first_beyond_at: Option<Real>,
+}
+
+impl OverlapRecord {
+    /// Adds a step whose deepest overlap is `deepest` (fraction of the sum of the radii) at
+    /// `time` (s), against the threshold `fraction`.
+    pub(crate) fn add(&mut self, deepest: Real, time: Real, fraction: Real) {
+        if deepest > self.deepest {
+            self.deepest = deepest;
+            self.deepest_at = time;
+        }
+        if deepest > fraction {
+            self.steps_beyond += 1;
+            self.first_beyond_at.get_or_insert(time);
+        }
+    }
 }
 
 /// A failed [`StepGuard`] check: which and when (the bodies are named by the full checks of
@@ -113,6 +150,15 @@ pub struct StepAlarm {
 }
 
 impl StepGuard {
+    /// Whether `alarm` ends the step loop at its step.
+    pub fn stops(&self, alarm: &StepAlarm) -> bool {
+        if alarm.check == "overlap" {
+            self.stop_on_overlap
+        } else {
+            self.stop
+        }
+    }
+
     /// The first check `watch` fails, at `time` after `step` steps.
     pub(crate) fn test(
         &self,
@@ -229,6 +275,7 @@ impl Watchdog {
             max_speed: sim.settings().pair_margin / sim.settings().dt,
             overlap_fraction: self.settings.overlap_fraction,
             stop: self.settings.action == Action::Stop,
+            stop_on_overlap: self.action_of("overlap") == Action::Stop,
         }
     }
 
@@ -254,15 +301,18 @@ impl Watchdog {
         }
     }
 
-    /// What a failed check does.
-    pub fn action(&self) -> Action {
-        self.settings.action
+    /// What a failed check of this name (a [`Trip`]'s `check`) does.
+    pub fn action_of(&self, check: &str) -> Action {
+        match (check, self.settings.overlap_action) {
+            ("overlap", Some(a)) => a,
+            _ => self.settings.action,
+        }
     }
 
     /// Whether a trip of this check should be reported now: always when stopping, once when
     /// warning.
     pub fn report(&mut self, trip: &Trip) -> bool {
-        if self.settings.action == Action::Stop {
+        if self.action_of(trip.check) == Action::Stop {
             return true;
         }
         if self.warned.contains(&trip.check) {

@@ -136,6 +136,11 @@ pub struct WatchdogDef {
     /// printed once and the run goes on.
     #[serde(default)]
     pub action: WatchdogAction,
+    /// What a failed overlap check does (default: as `action`): `Warn` for a law that crushes
+    /// a contact at times, the run's `summary.json` then tells how deep and how long
+    /// (`deepest_overlap`).
+    #[serde(default)]
+    pub overlap_action: Option<WatchdogAction>,
     /// Largest overlap of two bodies as a fraction of the sum of their sweeping radii, the
     /// overlap at which their cores touch (default 0.98).
     #[serde(default)]

@@ -164,6 +164,8 @@ pub(crate) struct Solver {
     guard: Option<crate::watchdog::StepGuard>,
     /// The first failed check of `guard` not yet taken.
     alarm: Option<crate::watchdog::StepAlarm>,
+    /// The deepest overlaps seen by the step guard since the run's start.
+    overlaps: crate::watchdog::OverlapRecord,
 }
 
 /// A DEM simulation: the ECS world of bodies, supports and sub-contacts, and its solver.
@@ -233,6 +235,7 @@ impl Simulation {
                 threads: 0,
                 guard: None,
                 alarm: None,
+                overlaps: Default::default(),
             },
         })
     }

@@ -267,6 +267,17 @@ impl Simulation {
         self.solver.alarm.take()
     }
 
+    /// The deepest overlaps the step guard has seen (docs/robustness.md).
+    pub fn overlap_record(&self) -> crate::watchdog::OverlapRecord {
+        self.solver.overlaps
+    }
+
+    /// Sets the record of the deepest overlaps: a run's start clears it, a resumed run takes
+    /// its checkpoint's.
+    pub fn set_overlap_record(&mut self, record: crate::watchdog::OverlapRecord) {
+        self.solver.overlaps = record;
+    }
+
     /// Runs the solver on `threads` threads (0: one per core). Results do not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), SimulationError> {
         self.solver.pool = Some(std::sync::Arc::new(make_pool(threads)?));

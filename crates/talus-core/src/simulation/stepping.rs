@@ -39,10 +39,18 @@ impl Simulation {
             }
             let watch = self.step();
             if let Some(guard) = &self.solver.guard {
-                if self.solver.alarm.is_none() {
-                    self.solver.alarm = guard.test(&watch, self.solver.time, self.solver.steps);
+                self.solver
+                    .overlaps
+                    .add(watch.deepest, self.solver.time, guard.overlap_fraction);
+                // A warning waits for the next output time; a stopping failure replaces it.
+                if !self.solver.alarm.as_ref().is_some_and(|a| guard.stops(a)) {
+                    if let Some(a) = guard.test(&watch, self.solver.time, self.solver.steps) {
+                        if self.solver.alarm.is_none() || guard.stops(&a) {
+                            self.solver.alarm = Some(a);
+                        }
+                    }
                 }
-                if guard.stop && self.solver.alarm.is_some() {
+                if self.solver.alarm.as_ref().is_some_and(|a| guard.stops(a)) {
                     break; // the state of the step that failed, for the diagnostic
                 }
             }

@@ -11,10 +11,12 @@ impl Loaded {
         let Some(d) = &self.scenario.watchdog else {
             return Ok(w);
         };
-        w.action = match d.action {
+        let action = |a: WatchdogAction| match a {
             WatchdogAction::Stop => Action::Stop,
             WatchdogAction::Warn => Action::Warn,
         };
+        w.action = action(d.action);
+        w.overlap_action = d.overlap_action.map(action);
         for (field, value, slot) in [
             (
                 "overlap_fraction",
