@@ -65,6 +65,26 @@ fn nothing_non_finite(out: &Path, stepped: bool) {
     );
 }
 
+/// The brick drop on a contact of kn = 10 N/m, with `(from, to)` edited as well.
+fn soft_drop(more: (&str, &str), tag: &str) -> PathBuf {
+    edited(
+        "brick-drop.ron",
+        &[("params: (kn: 1e5,", "params: (kn: 10.0,"), more],
+        tag,
+    )
+}
+
+/// When the soft drop's overlap passes 0.98 of the 2 mm sum of the radii (s). Closed form:
+/// contact after a free fall of h = 50 mm, at t0 = sqrt(2h/g), speed v0 = g t0; then the
+/// overlap x grows as v0 t + g t^2 / 2 less the spring's k x^2 t^2 / (2m)-order correction
+/// (about 1 % over 2 mm), so it passes 0.98 x 2 mm at t0 + t1.
+fn soft_overlap_time() -> f64 {
+    let (g, h, x) = (9.81_f64, 0.05, 0.98 * 2e-3);
+    let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
+    let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
+    t0 + t1
+}
+
 const BRICK_AT: &str = "position: (0.0, 0.055, 0.0)";
 
 #[test]
@@ -122,25 +142,12 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     // 25 mm, far beyond the 2 mm at which its core meets the board's (1 mm + 1 mm radii).
     // Outputs every 50 ms: the 0.2 mm before the cores meet are crossed in 0.2 ms, between two
     // outputs, so only the check after every step can stop it.
-    let path = edited(
-        "brick-drop.ron",
-        &[
-            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
-            ("output_interval: 1e-3,", "output_interval: 0.05,"),
-        ],
-        "soft",
-    );
+    let path = soft_drop(("output_interval: 1e-3,", "output_interval: 0.05,"), "soft");
     let (code, err, out) = run(&path);
     assert_eq!(code, STOPPED, "{err}");
     assert!(err.contains("watchdog (overlap)"), "{err}");
     assert!(err.contains("bodies 0 and 1 overlap by"), "{err}");
-    // Closed form: contact after a free fall of h = 50 mm, at t0 = sqrt(2h/g), speed v0 = g t0;
-    // then the overlap x grows as v0 t + g t^2 / 2 less the spring's k x^2 t^2 / (2m)-order
-    // correction (about 1 % over 2 mm), so it passes 0.98 x 2 mm at t0 + t1.
-    let (g, h, x) = (9.81_f64, 0.05, 0.98 * 2e-3);
-    let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
-    let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
-    let expected = ((t0 + t1) / 1e-5).ceil() as i64;
+    let expected = (soft_overlap_time() / 1e-5).ceil() as i64;
     let step: i64 = err
         .split("(after step ")
         .nth(1)
@@ -155,15 +162,8 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     assert!(snap.time > 0.0);
     nothing_non_finite(&out, true);
     // Warned instead of stopped when the scenario says so: the run goes to its end.
-    let path = edited(
-        "brick-drop.ron",
-        &[
-            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
-            (
-                "duration: 0.25,",
-                "duration: 0.15, watchdog: (action: Warn),",
-            ),
-        ],
+    let path = soft_drop(
+        ("duration: 0.25,", "duration: 0.15, watchdog: (action: Warn),"),
         "soft-warn",
     );
     let (code, err, out) = run(&path);
@@ -181,15 +181,8 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     // The soft contact above, its overlap check warning only: the run goes on, and summary.json
     // says when the overlap first passed 0.98 of the sum of the radii (the closed form above)
     // and how deep it went (never beyond 1, where the cores meet and the contact is lost).
-    let path = edited(
-        "brick-drop.ron",
-        &[
-            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
-            (
-                "duration: 0.25,",
-                "duration: 0.15, watchdog: (overlap_action: Warn),",
-            ),
-        ],
+    let path = soft_drop(
+        ("duration: 0.25,", "duration: 0.15, watchdog: (overlap_action: Warn),"),
         "soft-overlap-warn",
     );
     let (code, err, out) = run(&path);
@@ -198,11 +191,12 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let rec = &summary["deepest_overlap"];
-    let (g, h, x) = (9.81_f64, 0.05, 0.98 * 2e-3);
-    let (t0, v0) = ((2.0 * h / g).sqrt(), (2.0 * g * h).sqrt());
-    let t1 = (-v0 + (v0 * v0 + 2.0 * g * x).sqrt()) / g;
     let first = rec["first_beyond_at"].as_f64().expect("a first step beyond");
-    assert!((first - (t0 + t1)).abs() <= 5e-5, "first beyond at {first} s, expected {} s", t0 + t1);
+    let expected = soft_overlap_time();
+    assert!(
+        (first - expected).abs() <= 5e-5,
+        "first beyond at {first} s, expected {expected} s"
+    );
     let deepest = rec["deepest"].as_f64().unwrap();
     assert!((0.98..=1.0).contains(&deepest), "deepest {deepest}");
     // The cores meet 0.04 mm further, crossed at about 1 m/s in a few steps: then the contact
@@ -212,16 +206,9 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     assert_eq!(summary["overlap_threshold"].as_f64(), Some(0.98));
     // The domain check still stops the run: the brick that fell through leaves a domain whose
     // floor is 0.1 m below the board.
-    let path = edited(
-        "brick-drop.ron",
-        &[
-            ("params: (kn: 1e5,", "params: (kn: 10.0,"),
-            (
-                "duration: 0.25,",
-                "duration: 0.25, watchdog: (overlap_action: Warn, \
-                 domain: ((-1, -0.1, -1), (1, 1, 1))),",
-            ),
-        ],
+    let warn_domain = "watchdog: (overlap_action: Warn, domain: ((-1, -0.1, -1), (1, 1, 1))),";
+    let path = soft_drop(
+        ("duration: 0.25,", &format!("duration: 0.25, {warn_domain}")),
         "soft-overlap-warn-domain",
     );
     let (code, err, _) = run(&path);

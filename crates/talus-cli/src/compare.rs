@@ -27,6 +27,9 @@ pub struct RunRow {
     pub at_rest: bool,
     /// Energy balance error (fraction of the energy released).
     pub balance_error: Option<f64>,
+    /// Deepest overlap of the run as a fraction of the sum of the two sweeping radii, and the
+    /// steps beyond the watchdog's threshold (`None` in summaries written before they were).
+    pub deepest_overlap: Option<(f64, u64)>,
     /// Dissipated energy per material pair and mechanism (J): (`a-b normal`, J)...
     pub dissipation: Vec<(String, f64)>,
     /// Deposit metrics of `talus-report` (`L_cm`...), or why there are none.
@@ -97,6 +100,9 @@ fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
         wall_s: s["wall_s"].as_f64().unwrap_or(f64::NAN),
         at_rest: s["at_rest"].as_bool().unwrap_or(false),
         balance_error: s["energy_balance_error"].as_f64(),
+        deepest_overlap: s["deepest_overlap"]["deepest"]
+            .as_f64()
+            .zip(s["deepest_overlap"]["steps_beyond"].as_u64()),
         dissipation,
         deposit,
     })
@@ -175,7 +181,8 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
     };
 
     let mut csv = String::from(
-        "run,variant,seed,steps,simulated_s,wall_s,at_rest,energy_balance_error,dissipated_J",
+        "run,variant,seed,steps,simulated_s,wall_s,at_rest,energy_balance_error,\
+         deepest_overlap,overlap_steps_beyond,dissipated_J",
     );
     for m in &mechs {
         let _ = write!(csv, ",share_{}_percent", m.replace(' ', "_"));
@@ -188,7 +195,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
         let total: f64 = row.dissipation.iter().map(|(_, v)| v).sum();
         let _ = write!(
             csv,
-            "{},{},{},{},{},{},{},{},{:.6e}",
+            "{},{},{},{},{},{},{},{},{},{},{:.6e}",
             r.name,
             row.variant,
             row.seed.map_or(String::new(), |s| s.to_string()),
@@ -198,6 +205,10 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
             row.at_rest,
             row.balance_error
                 .map_or(String::new(), |e| format!("{e:.3e}")),
+            row.deepest_overlap
+                .map_or(String::new(), |(d, _)| format!("{d:.4}")),
+            row.deepest_overlap
+                .map_or(String::new(), |(_, n)| n.to_string()),
             total
         );
         for m in &mechs {

@@ -193,6 +193,8 @@ const RUN_ONLY: &[&str] = &[
     "assumptions",
     "slope_deg",
     "top_point",
+    // It never changes a result, of the pour or of the run.
+    "watchdog",
 ];
 
 /// Whether setting `path` changes the packing a preparation pours: not for the fields the pour

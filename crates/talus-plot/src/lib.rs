@@ -196,7 +196,7 @@ pub fn stacked_bars(
     categories: &[String],
     layers: &[(String, Vec<f64>)],
 ) -> io::Result<()> {
-    tornado::stacked_bars(axes, categories, layers)?.write_png(path)
+    bars::stacked_bars(axes, categories, layers)?.write_png(path)
 }
 
 /// Several line charts (as [`lines`]) one above the other in one figure, e.g. the plan view

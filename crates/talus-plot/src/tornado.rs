@@ -1,5 +1,5 @@
-//! Tornado charts (effects of variants as horizontal bars with error bars), stacked bar
-//! charts, and figures of several line charts one above the other.
+//! Tornado charts (effects of variants as horizontal bars with error bars), and figures of
+//! several line charts one above the other.
 
 use crate::canvas::Canvas;
 use crate::chart::{self, Entry, Spec, Swatch, XTicks};
@@ -99,80 +99,6 @@ pub(crate) fn tornado(
         }
         // The zero line.
         c.fill_rect_px(zero, p.y0 as i64, zero + 1, p.y1 as i64, FRAME, 1.0);
-    }))
-}
-
-/// Renders [`crate::stacked_bars`].
-pub(crate) fn stacked_bars(
-    axes: &Axes,
-    categories: &[String],
-    layers: &[(String, Vec<f64>)],
-) -> io::Result<Canvas> {
-    for (name, values) in layers {
-        if values.len() != categories.len() {
-            return Err(range::invalid(format!(
-                "bar layer {name:?} has {} values for {} categories",
-                values.len(),
-                categories.len()
-            )));
-        }
-    }
-    let n = categories.len();
-    let total = |i: usize| -> f64 {
-        layers
-            .iter()
-            .map(|l| l.1[i])
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .sum()
-    };
-    let y = match range::given(axes.y_range, "y_range")? {
-        Some(r) => r,
-        None => range::pad(
-            range::widen(range::span((0..n).map(total).chain([0.0]))),
-            0.0,
-            0.05,
-        ),
-    };
-    let entries: Vec<Entry> = layers
-        .iter()
-        .enumerate()
-        .filter(|(_, l)| !l.0.is_empty())
-        .map(|(j, l)| Entry {
-            label: l.0.clone(),
-            color: color::series(j),
-            swatch: Swatch::Fill(1.0),
-        })
-        .collect();
-    let spec = Spec {
-        width: FIGURE_SIZE.0 as usize,
-        height: FIGURE_SIZE.1 as usize,
-        axes,
-        x: (0.0, n.max(1) as f64),
-        y,
-        right: 0.0,
-        x_ticks: XTicks::Categories(categories),
-        y_names: None,
-    };
-    Ok(chart::with_legend(spec, &entries, |c, f| {
-        let p = f.plot;
-        for i in 0..n {
-            let l = f.x.map(i as f64 + (1.0 - CLUSTER) / 2.0).round() as i64;
-            let r = f.x.map(i as f64 + (1.0 + CLUSTER) / 2.0).round() as i64;
-            let mut below = 0.0f64;
-            // Layers from the bottom up; negative or missing values are left out.
-            for (j, (_, values)) in layers.iter().enumerate() {
-                let v = values[i];
-                if !(v.is_finite() && v > 0.0) {
-                    continue;
-                }
-                let lo = f.y.map(below.clamp(f.y.lo, f.y.hi)).round() as i64;
-                let hi = f.y.map((below + v).clamp(f.y.lo, f.y.hi)).round() as i64;
-                let (t, b) = (hi.max(p.y0 as i64 + 1), lo.min(p.y1 as i64 - 1));
-                c.fill_rect_px(l, t, r, b, color::series(j), 1.0);
-                below += v;
-            }
-        }
-        f.draw_hline(c, 0.0, FRAME);
     }))
 }
 
