@@ -484,11 +484,15 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
     let (file, base) = load(path)?;
     let runs = plan(&file, &base)?;
     // Every generated scenario is checked as `talus check` would, before anything runs.
+    // Whether the runs start from a preparation: the first run's, as every variant keeps it.
+    let mut has_prep = None;
     for r in &runs {
-        talus_scenario::parse(&r.text, Path::new(&r.name))
-            .and_then(|l| l.build().map(|_| ()))
+        let loaded = talus_scenario::parse(&r.text, Path::new(&r.name))
+            .and_then(|l| l.build().map(|_| l))
             .map_err(|e| format!("variant `{}`: {e}", r.variant))?;
+        has_prep.get_or_insert(loaded.scenario.preparation.is_some());
     }
+    let has_prep = has_prep.unwrap_or(false);
     if let Some(dir) = &opts.emit {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut list = String::new();
@@ -518,11 +522,6 @@ pub fn sweep(path: &Path, opts: &SweepOptions) -> Result<PathBuf, String> {
                 runs.len()
             );
         }
-        let has_prep = talus_scenario::parse(&runs[0].text, path)
-            .map_err(|e| e.to_string())?
-            .scenario
-            .preparation
-            .is_some();
         if has_prep {
             let mut packings: Vec<&RunSpec> = Vec::new();
             for r in &todo {

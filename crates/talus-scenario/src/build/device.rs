@@ -8,7 +8,7 @@ use talus_core::{Pose, Rotation, Vector};
 /// The device's tilt, checked, as the building applies it.
 pub(super) struct Tilt<'a> {
     /// The rotation and a point of its hinge line (m); `None` without a tilt.
-    turn: Option<(Rotation, Vector)>,
+    pub(super) turn: Option<(Rotation, Vector)>,
     /// The supports that stay as they are; `None` without a tilt (then nothing moves).
     fixed: Option<&'a [String]>,
 }
@@ -69,11 +69,16 @@ impl Loaded {
     /// Gravity (m/s^2) the packing settles under: the preparation's own, turned with the tilt,
     /// or the run's.
     pub fn preparation_gravity(&self) -> Result<Vector, ScenarioError> {
+        Ok(self.preparation_gravity_turned(&self.tilt()?))
+    }
+
+    /// [`Self::preparation_gravity`] under a tilt already checked (`turn`, as `tilt` gives it).
+    pub(super) fn preparation_gravity_turned(&self, turn: &Option<(Rotation, Vector)>) -> Vector {
         let s = &self.scenario;
-        Ok(match s.preparation.as_ref().and_then(|p| p.gravity) {
-            Some(g) => self.tilt()?.map_or(v3(g), |(r, _)| r * v3(g)),
+        match s.preparation.as_ref().and_then(|p| p.gravity) {
+            Some(g) => turn.map_or(v3(g), |(r, _)| r * v3(g)),
             None => v3(s.gravity),
-        })
+        }
     }
 
     /// The device's slope angle (deg) and phi_ap top point (m) for the report, the tilt applied;

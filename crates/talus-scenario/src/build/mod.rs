@@ -84,7 +84,7 @@ impl Loaded {
         // The device's tilt about its hinge: a rigid rotation of what it moves.
         let tilt = self.device_tilt()?;
         let gravity = match phase {
-            Phase::Preparation => self.preparation_gravity()?,
+            Phase::Preparation => self.preparation_gravity_turned(&tilt.turn),
             Phase::Run => v3(s.gravity),
         };
         let settings = SolverSettings {
