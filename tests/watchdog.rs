@@ -163,7 +163,10 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     nothing_non_finite(&out, true);
     // Warned instead of stopped when the scenario says so: the run goes to its end.
     let path = soft_drop(
-        ("duration: 0.25,", "duration: 0.15, watchdog: (action: Warn),"),
+        (
+            "duration: 0.25,",
+            "duration: 0.15, watchdog: (action: Warn),",
+        ),
         "soft-warn",
     );
     let (code, err, out) = run(&path);
@@ -182,16 +185,25 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     // says when the overlap first passed 0.98 of the sum of the radii (the closed form above)
     // and how deep it went (never beyond 1, where the cores meet and the contact is lost).
     let path = soft_drop(
-        ("duration: 0.25,", "duration: 0.15, watchdog: (overlap_action: Warn),"),
+        (
+            "duration: 0.25,",
+            "duration: 0.15, watchdog: (overlap_action: Warn),",
+        ),
         "soft-overlap-warn",
     );
     let (code, err, out) = run(&path);
     assert_eq!(code, 0, "{err}");
-    assert_eq!(err.matches("warning: watchdog (overlap)").count(), 1, "{err}");
+    assert_eq!(
+        err.matches("warning: watchdog (overlap)").count(),
+        1,
+        "{err}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let rec = &summary["deepest_overlap"];
-    let first = rec["first_beyond_at"].as_f64().expect("a first step beyond");
+    let first = rec["first_beyond_at"]
+        .as_f64()
+        .expect("a first step beyond");
     let expected = soft_overlap_time();
     assert!(
         (first - expected).abs() <= 5e-5,

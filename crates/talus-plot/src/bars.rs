@@ -120,7 +120,13 @@ pub(crate) fn stacked_bars(
     // Negative or missing values are left out of a stack.
     let kept = |v: f64| v.is_finite() && v > 0.0;
     let total = |i: usize| -> f64 { layers.iter().map(|l| l.1[i]).filter(|&v| kept(v)).sum() };
-    let auto_y = || range::pad(range::widen(range::span((0..n).map(total).chain([0.0]))), 0.0, 0.05);
+    let auto_y = || {
+        range::pad(
+            range::widen(range::span((0..n).map(total).chain([0.0]))),
+            0.0,
+            0.05,
+        )
+    };
     category_chart(axes, categories, layers, "bar layer", auto_y, |c, f| {
         let p = f.plot;
         for i in 0..n {

@@ -120,7 +120,9 @@ pub(crate) fn section(
         ),
         format!(
             "Motion end (kinetic energy below 1 % of its peak): {}; the paper: {} s.",
-            motion_end.map_or("not reached in this run".into(), |t| format!("t = {t:.3} s")),
+            motion_end.map_or("not reached in this run".into(), |t| format!(
+                "t = {t:.3} s"
+            )),
             paper::MOTION_ENDS_S
         ),
     ]));
