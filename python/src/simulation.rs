@@ -44,6 +44,7 @@ fn record_of(sim: &Simulation) -> RunRecord {
         initial_potential: b.potential,
         worst_balance: 0.0,
         energy_drop: 0.0,
+        overlaps: Default::default(),
     }
 }
 

@@ -4,16 +4,20 @@ use crate::schema::WatchdogAction;
 use crate::{v3, Loaded, ScenarioError};
 use talus_core::watchdog::{Action, WatchdogSettings};
 
+/// The solver's action for a scenario's.
+fn action(a: WatchdogAction) -> Action {
+    match a {
+        WatchdogAction::Stop => Action::Stop,
+        WatchdogAction::Warn => Action::Warn,
+    }
+}
+
 impl Loaded {
     /// The watchdog's settings, checked: the scenario's, or the defaults.
     pub(super) fn watchdog(&self) -> Result<WatchdogSettings, ScenarioError> {
         let mut w = WatchdogSettings::default();
         let Some(d) = &self.scenario.watchdog else {
             return Ok(w);
-        };
-        let action = |a: WatchdogAction| match a {
-            WatchdogAction::Stop => Action::Stop,
-            WatchdogAction::Warn => Action::Warn,
         };
         w.action = action(d.action);
         w.overlap_action = d.overlap_action.map(action);
