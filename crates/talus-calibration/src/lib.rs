@@ -4,9 +4,9 @@
 //! trajectories come closest to the measured ones, jointly over several impacts.
 //!
 //! The procedure, module by module:
-//! 1. [`format`]: an impact is a CSV of tracked points (time, point id, x, y, z in the support's
-//!    frame, SI units) and a RON file naming the shape, which vertex each point id is, the
-//!    support and the frame rate. Every error names the file and the line.
+//! 1. [`format`]: an impact is a RON file naming the shape, which vertex each point id is, the
+//!    support and the frame rate, and a CSV of tracked points ([`trajectory`]: time, point id,
+//!    x, y, z in the support's frame, SI units). Every error names the file and the line.
 //! 2. [`flight`]: the frames before contact fix the initial state: a rigid pose per frame, then a
 //!    least-squares fit of a ballistic translation and a torque-free rotation (Euler's equations
 //!    with the brick's principal inertia) to every tracked point, and the contact time where the
@@ -27,6 +27,7 @@ pub mod model;
 pub mod plot;
 pub mod rigid;
 pub mod synth;
+pub mod trajectory;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
