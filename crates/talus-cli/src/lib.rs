@@ -5,6 +5,7 @@ pub mod bench;
 pub mod bench_terrain;
 pub mod calibrate;
 pub mod compare;
+mod drive;
 pub mod fabric;
 pub mod run;
 pub mod runlock;
