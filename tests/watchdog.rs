@@ -216,11 +216,32 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     let beyond = rec["steps_beyond"].as_u64().unwrap();
     assert!((1..=20).contains(&beyond), "{beyond} steps beyond");
     assert_eq!(summary["overlap_threshold"].as_f64(), Some(0.98));
+    // The four vertex contacts of the flat brick ended at that depth, in one step or a few,
+    // after the overlap passed the threshold: counted as lost.
+    let ended = rec["ended_beyond"].as_u64().unwrap();
+    assert!(
+        (1..=4).contains(&ended),
+        "{ended} steps with a contact lost"
+    );
+    assert!(rec["first_ended_beyond_at"].as_f64().unwrap() > first);
+    // The same drop on the scenario's own contact (kn = 1e5 N/m) rebounds: its contacts end
+    // as they separate, at no depth.
+    let (code, err, out) = run(&edited("brick-drop.ron", &[], "stiff"));
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rec = &summary["deepest_overlap"];
+    assert_eq!(rec["ended_beyond"].as_u64(), Some(0), "{rec}");
+    assert_eq!(rec["steps_beyond"].as_u64(), Some(0), "{rec}");
     // The domain check still stops the run: the brick that fell through leaves a domain whose
-    // floor is 0.1 m below the board.
+    // floor is 0.1 m below the board, at t = 0.178 s, before the first output time (0.2 s), so
+    // its stop replaces the overlap's warning still waiting for that output.
     let warn_domain = "watchdog: (overlap_action: Warn, domain: ((-1, -0.1, -1), (1, 1, 1))),";
     let path = soft_drop(
-        ("duration: 0.25,", &format!("duration: 0.25, {warn_domain}")),
+        (
+            "output_interval: 1e-3,",
+            &format!("output_interval: 0.2, {warn_domain}"),
+        ),
         "soft-overlap-warn-domain",
     );
     let (code, err, _) = run(&path);

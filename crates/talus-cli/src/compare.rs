@@ -27,9 +27,10 @@ pub struct RunRow {
     pub at_rest: bool,
     /// Energy balance error (fraction of the energy released).
     pub balance_error: Option<f64>,
-    /// Deepest overlap of the run as a fraction of the sum of the two sweeping radii, and the
-    /// steps beyond the watchdog's threshold (`None` in summaries written before they were).
-    pub deepest_overlap: Option<(f64, u64)>,
+    /// Deepest overlap of the run as a fraction of the sum of the two sweeping radii, the steps
+    /// beyond the watchdog's threshold and those in which a contact ended beyond it (lost as
+    /// its cores met); `None` in summaries written before they were kept.
+    pub overlaps: [Option<f64>; 3],
     /// Dissipated energy per material pair and mechanism (J): (`a-b normal`, J)...
     pub dissipation: Vec<(String, f64)>,
     /// Deposit metrics of `talus-report` (`L_cm`...), or why there are none.
@@ -100,9 +101,8 @@ fn read_row(r: &RunSpec, dir: &Path) -> Result<RunRow, String> {
         wall_s: s["wall_s"].as_f64().unwrap_or(f64::NAN),
         at_rest: s["at_rest"].as_bool().unwrap_or(false),
         balance_error: s["energy_balance_error"].as_f64(),
-        deepest_overlap: s["deepest_overlap"]["deepest"]
-            .as_f64()
-            .zip(s["deepest_overlap"]["steps_beyond"].as_u64()),
+        overlaps: ["deepest", "steps_beyond", "ended_beyond"]
+            .map(|k| s["deepest_overlap"][k].as_f64()),
         dissipation,
         deposit,
     })
@@ -182,7 +182,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
 
     let mut csv = String::from(
         "run,variant,seed,steps,simulated_s,wall_s,at_rest,energy_balance_error,\
-         deepest_overlap,overlap_steps_beyond,dissipated_J",
+         deepest_overlap,overlap_steps_beyond,overlap_ended_beyond,dissipated_J",
     );
     for m in &mechs {
         let _ = write!(csv, ",share_{}_percent", m.replace(' ', "_"));
@@ -195,7 +195,7 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
         let total: f64 = row.dissipation.iter().map(|(_, v)| v).sum();
         let _ = write!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{:.6e}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.6e}",
             r.name,
             row.variant,
             row.seed.map_or(String::new(), |s| s.to_string()),
@@ -205,10 +205,9 @@ pub fn compare(file: &SweepFile, runs: &[RunSpec], out: &Path) -> Result<(), Str
             row.at_rest,
             row.balance_error
                 .map_or(String::new(), |e| format!("{e:.3e}")),
-            row.deepest_overlap
-                .map_or(String::new(), |(d, _)| format!("{d:.4}")),
-            row.deepest_overlap
-                .map_or(String::new(), |(_, n)| n.to_string()),
+            row.overlaps[0].map_or(String::new(), |d| format!("{d:.4}")),
+            row.overlaps[1].map_or(String::new(), |n| n.to_string()),
+            row.overlaps[2].map_or(String::new(), |n| n.to_string()),
             total
         );
         for m in &mechs {

@@ -51,8 +51,9 @@ struct Summary {
     /// Wall-clock seconds the watchdog's checks took (docs/robustness.md).
     watchdog_s: f64,
     /// The deepest overlaps of the run, watched at every step (fractions of the sum of the two
-    /// sweeping radii; times in s), and the watchdog's threshold they are counted against.
+    /// sweeping radii; times in s).
     deepest_overlap: talus_core::watchdog::OverlapRecord,
+    /// The watchdog's overlap threshold they are counted against (fraction of the sum).
     overlap_threshold: f64,
     /// Largest |potential + kinetic + stored + dissipated - initial| over the samples, as a
     /// fraction of the initial potential energy relative to the lowest point reached (J/J).

@@ -118,19 +118,36 @@ pub struct OverlapRecord {
     pub steps_beyond: u64,
     /// Simulated time of the first of those steps (s).
     pub first_beyond_at: Option<Real>,
+    /// Steps in which a contact ended with its last overlap beyond the threshold: a contact
+    /// lost as its cores met, not separated (or, it may be, one handed at that depth from a
+    /// face to an edge of the same pair): at most as many contacts were lost.
+    #[serde(default)]
+    pub ended_beyond: u64,
+    /// Simulated time of the first of those steps (s).
+    #[serde(default)]
+    pub first_ended_beyond_at: Option<Real>,
 }
 
 impl OverlapRecord {
-    /// Adds a step whose deepest overlap is `deepest` (fraction of the sum of the radii) at
-    /// `time` (s), against the threshold `fraction`.
-    pub(crate) fn add(&mut self, deepest: Real, time: Real, fraction: Real) {
-        if deepest > self.deepest {
-            self.deepest = deepest;
+    /// Adds a step's deepest overlaps (`watch`, fractions of the sum of the radii) at `time`
+    /// (s), against the threshold `fraction`.
+    pub(crate) fn add(
+        &mut self,
+        watch: &crate::solver::bodies::StepWatch,
+        time: Real,
+        fraction: Real,
+    ) {
+        if watch.deepest > self.deepest {
+            self.deepest = watch.deepest;
             self.deepest_at = time;
         }
-        if deepest > fraction {
+        if watch.deepest > fraction {
             self.steps_beyond += 1;
             self.first_beyond_at.get_or_insert(time);
+        }
+        if watch.deepest_ended > fraction {
+            self.ended_beyond += 1;
+            self.first_ended_beyond_at.get_or_insert(time);
         }
     }
 }
@@ -152,7 +169,7 @@ pub struct StepAlarm {
 impl StepGuard {
     /// Whether `alarm` ends the step loop at its step.
     pub fn stops(&self, alarm: &StepAlarm) -> bool {
-        if alarm.check == "overlap" {
+        if alarm.check == OVERLAP {
             self.stop_on_overlap
         } else {
             self.stop
@@ -174,6 +191,26 @@ impl StepGuard {
                 message,
             })
         };
+        let overlap = || {
+            if watch.deepest > self.overlap_fraction {
+                return alarm(
+                    OVERLAP,
+                    format!(
+                        "two bodies overlap by {:.3} of the sum of their sweeping radii, more \
+                         than {}: their cores are about to meet",
+                        watch.deepest, self.overlap_fraction
+                    ),
+                );
+            }
+            None
+        };
+        // The checks in the order below, but a stopping overlap check before warning ones,
+        // which would hide it.
+        if self.stop_on_overlap && !self.stop {
+            if let Some(a) = overlap() {
+                return Some(a);
+            }
+        }
         if !watch.finite {
             return alarm(
                 "non-finite",
@@ -207,19 +244,12 @@ impl StepGuard {
                 ),
             );
         }
-        if watch.deepest > self.overlap_fraction {
-            return alarm(
-                "overlap",
-                format!(
-                    "two bodies overlap by {:.3} of the sum of their sweeping radii, more than \
-                     {}: their cores are about to meet",
-                    watch.deepest, self.overlap_fraction
-                ),
-            );
-        }
-        None
+        overlap()
     }
 }
+
+/// The name of the overlap check, the one whose action may differ from the others'.
+pub const OVERLAP: &str = "overlap";
 
 /// A watchdog for one run.
 #[derive(Clone, Debug)]
@@ -275,7 +305,7 @@ impl Watchdog {
             max_speed: sim.settings().pair_margin / sim.settings().dt,
             overlap_fraction: self.settings.overlap_fraction,
             stop: self.settings.action == Action::Stop,
-            stop_on_overlap: self.action_of("overlap") == Action::Stop,
+            stop_on_overlap: self.action_of(OVERLAP) == Action::Stop,
         }
     }
 
@@ -288,11 +318,17 @@ impl Watchdog {
             .check_bodies(sim)
             .and_then(|()| self.check_contacts(sim))
         {
-            Err(mut t) => {
+            // The full checks name the bodies, unless they find a check that only warns where
+            // the alarm's stops (a speed alarm whose synchronised speed passes, beside a
+            // crushed contact): the alarm's own action stands.
+            Err(mut t)
+                if self.action_of(t.check) == Action::Stop
+                    || self.action_of(alarm.check) == Action::Warn =>
+            {
                 t.message += &step;
                 t
             }
-            Ok(()) => Trip {
+            _ => Trip {
                 check: alarm.check,
                 time: alarm.time,
                 message: alarm.message.clone() + &step,
@@ -303,8 +339,8 @@ impl Watchdog {
 
     /// What a failed check of this name (a [`Trip`]'s `check`) does.
     pub fn action_of(&self, check: &str) -> Action {
-        match (check, self.settings.overlap_action) {
-            ("overlap", Some(a)) => a,
+        match self.settings.overlap_action {
+            Some(a) if check == OVERLAP => a,
             _ => self.settings.action,
         }
     }
@@ -334,7 +370,14 @@ impl Watchdog {
     /// energy released so far (J).
     pub fn check_sample(&self, sim: &Simulation, balance: (Real, Real)) -> Result<(), Trip> {
         self.check_bodies(sim)?;
-        self.check_contacts(sim)?;
+        // A contact check that only warns does not keep the energy check from stopping.
+        let contacts = self.check_contacts(sim);
+        if contacts
+            .as_ref()
+            .is_err_and(|t| self.action_of(t.check) == Action::Stop)
+        {
+            return contacts;
+        }
         let (error, released) = balance;
         if !error.is_finite() || (released > 0.0 && error > self.settings.energy_error * released) {
             return Err(Trip {
@@ -349,7 +392,7 @@ impl Watchdog {
                 finite: true,
             });
         }
-        Ok(())
+        contacts
     }
 
     fn check_bodies(&self, sim: &Simulation) -> Result<(), Trip> {
@@ -435,7 +478,7 @@ impl Watchdog {
 
     fn overlap_trip(&self, sim: &Simulation, pair: (usize, usize), overlap: Real, r: Real) -> Trip {
         Trip {
-            check: "overlap",
+            check: OVERLAP,
             time: sim.time(),
             message: format!(
                 "bodies {} and {} overlap by {overlap:.3e} m, more than {} of the sum of their \
@@ -535,7 +578,7 @@ impl Watchdog {
                     let index = index_of(sim);
                     let i = |e| index.get(&e).copied().unwrap_or(usize::MAX);
                     return Err(Trip {
-                        check: "overlap",
+                        check: OVERLAP,
                         time: sim.time(),
                         message: format!(
                             "the centre of body {} at {:?} m lies inside body {} at the start \

@@ -41,7 +41,7 @@ impl Simulation {
             if let Some(guard) = &self.solver.guard {
                 self.solver
                     .overlaps
-                    .add(watch.deepest, self.solver.time, guard.overlap_fraction);
+                    .add(&watch, self.solver.time, guard.overlap_fraction);
                 // A warning waits for the next output time; a stopping failure replaces it.
                 if !self.solver.alarm.as_ref().is_some_and(|a| guard.stops(a)) {
                     if let Some(a) = guard.test(&watch, self.solver.time, self.solver.steps) {
@@ -375,7 +375,8 @@ impl Simulation {
         s.steps += 1;
         s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
         let mut watch = motion.watch;
-        watch.deepest = s.table.deepest;
+        watch.deepest = s.table.deepest.touching;
+        watch.deepest_ended = s.table.deepest.ended;
         watch
     }
 }

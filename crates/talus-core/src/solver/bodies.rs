@@ -318,6 +318,8 @@ pub(crate) struct StepWatch {
     /// Deepest overlap of the step's contacts as a fraction of the sum of the two sweeping radii
     /// (set by the force pass that follows the drift).
     pub deepest: Real,
+    /// The same of the sub-contacts that ended in the step, at their last overlap.
+    pub deepest_ended: Real,
 }
 
 impl StepWatch {
@@ -328,6 +330,7 @@ impl StepWatch {
             lo: Vector::repeat(Real::INFINITY),
             hi: Vector::repeat(Real::NEG_INFINITY),
             deepest: 0.0,
+            deepest_ended: 0.0,
         }
     }
 
@@ -349,6 +352,7 @@ impl StepWatch {
             lo: a.lo.inf(&b.lo),
             hi: a.hi.sup(&b.hi),
             deepest: a.deepest.max(b.deepest),
+            deepest_ended: a.deepest_ended.max(b.deepest_ended),
         }
     }
 }

@@ -82,18 +82,39 @@ fn relative_motion(pair: &Pair, ctx: &EvalContext) -> Real {
         + rel0.norm() * Real::from(f32::EPSILON)
         + (turn_reach(bi, bj, ctx.shapes) - Real::from(pair.turn0))
 }
+/// The deepest overlaps of an evaluation, as fractions of the sum of the two sweeping radii
+/// (the overlap at which the cores meet).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Depths {
+    /// Of the sub-contacts touching after the step.
+    pub touching: Real,
+    /// Of those that ended in the step, at their last overlap: one ended near 1 was lost as its
+    /// cores met rather than separated.
+    pub ended: Real,
+}
+
+impl Depths {
+    /// The deeper of each (a max: the same in any order, for any thread count).
+    #[inline]
+    pub fn max(self, o: Depths) -> Depths {
+        Depths {
+            touching: self.touching.max(o.touching),
+            ended: self.ended.max(o.ended),
+        }
+    }
+}
+
 /// Evaluates one chunk of pairs with its block, booking energies per class in `energy`;
-/// returns the number of level-2 refreshes and the chunk's deepest overlap, as a fraction of
-/// the sum of the two sweeping radii (the overlap at which the cores meet).
+/// returns the number of level-2 refreshes and the chunk's deepest overlaps.
 pub(crate) fn evaluate_chunk(
     pairs: &mut [Pair],
     block: &mut Block,
     energy: &mut [[Real; 3]],
     ctx: &EvalContext,
     scratch: &mut Scratch,
-) -> (u64, Real) {
+) -> (u64, Depths) {
     scratch.refreshes = 0;
-    let mut deepest: Real = 0.0;
+    let mut deepest = Depths::default();
     for k in 0..pairs.len() {
         // The second bodies of the coming pairs are read out of order: ask for them before they
         // are needed (the pairs and their block are read in order).
@@ -107,9 +128,7 @@ pub(crate) fn evaluate_chunk(
             moved = 0.0;
         }
         let (d, depth) = eval_pair(pair, block, ctx, moved);
-        if depth > deepest {
-            deepest = depth;
-        }
+        deepest = deepest.max(depth);
         let e = &mut energy[pair.class as usize];
         e[0] += d[0];
         e[1] += d[1];
@@ -230,8 +249,7 @@ fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
-/// friction, rolling; and the deepest overlap as a fraction of the sum of the two sweeping
-/// radii. A candidate whose gap at listing exceeds `moved` cannot touch and is not
+/// friction, rolling; and the deepest overlaps. A candidate whose gap at listing exceeds `moved` cannot touch and is not
 /// evaluated.
 #[inline]
 fn eval_pair(
@@ -239,13 +257,14 @@ fn eval_pair(
     block: &mut Block,
     ctx: &EvalContext,
     moved: Real,
-) -> ([Real; 3], Real) {
+) -> ([Real; 3], Depths) {
     let mut dissipated = [0.0; 3];
     let mut deepest: Real = 0.0;
+    let mut ended: Real = 0.0;
     if pair.is_far() {
         // No candidate, no history, no force: half the pairs of a dense packing.
         debug_assert!(pair.active == 0);
-        return (dissipated, deepest);
+        return (dissipated, Depths::default());
     }
     let (i, j) = (pair.i as usize, pair.j as usize);
     let (bi, bj) = (&ctx.bodies[i], &ctx.bodies[j]);
@@ -387,6 +406,9 @@ fn eval_pair(
                 let slot = slots.at(k);
                 k += 1;
                 let st = &slot.state;
+                if st.overlap > ended {
+                    ended = st.overlap;
+                }
                 let v = rel_vel(&slot.point);
                 let wn = -0.5 * st.normal_force * st.normal.dot(&v) * ctx.dt;
                 let wt = -0.5 * st.tangential_force.dot(&v) * ctx.dt;
@@ -419,10 +441,16 @@ fn eval_pair(
     block.release_if_empty(pair); // a far pair again if nothing is left
                                   // As a fraction of the overlap at which the cores meet, the sum of the radii (an overlap is
                                   // at most that sum, so it is not zero where an overlap is positive).
-    let depth = if deepest > 0.0 {
-        deepest / (swept[0] + swept[1])
-    } else {
-        0.0
+    let of_sum = |h: Real| {
+        if h > 0.0 {
+            h / (swept[0] + swept[1])
+        } else {
+            0.0
+        }
     };
-    (dissipated, depth)
+    let depths = Depths {
+        touching: of_sum(deepest),
+        ended: of_sum(ended),
+    };
+    (dissipated, depths)
 }

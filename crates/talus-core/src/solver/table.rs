@@ -5,7 +5,7 @@
 use super::block::Block;
 use super::bodies::{turn_reach, BodyKind, BodyState, Features, ShapeEntry};
 use super::broad::find_pairs;
-use super::narrow::{evaluate_chunk, EvalContext, Scratch, SCRATCH};
+use super::narrow::{evaluate_chunk, Depths, EvalContext, Scratch, SCRATCH};
 use super::store::{bytes, f32_below, Pair, Slot, PAIR_CHUNK};
 use crate::energy::EnergyLedger;
 use crate::law::ContactState;
@@ -42,9 +42,10 @@ pub(crate) struct ContactTable {
     pub chunk_energy: Vec<[Real; 3]>,
     /// Level-2 refreshes since the start.
     pub refreshes: u64,
-    /// Deepest overlap of the last evaluation, as a fraction of the sum of the two bodies'
-    /// sweeping radii (1: their cores meet).
-    pub deepest: Real,
+    /// Deepest overlaps of the last evaluation, as fractions of the sum of the two bodies'
+    /// sweeping radii (1: their cores meet): of the sub-contacts touching, and of those that
+    /// ended in the step.
+    pub deepest: Depths,
     /// Sub-contacts dropped with their pair (a body removed, or the pair left the list) since
     /// the simulation last took them: their stored energy went to the ledger as dissipated.
     pub dropped: Vec<Dropped>,
@@ -112,7 +113,7 @@ impl ContactTable {
                 })
             })
             // A sum of integers and a max: the same in any order, for any thread count.
-            .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            .reduce(|| (0, Depths::default()), |a, b| (a.0 + b.0, a.1.max(b.1)));
         self.refreshes += refreshes;
         self.deepest = deepest;
     }
