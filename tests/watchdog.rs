@@ -162,21 +162,22 @@ fn a_brick_sinking_through_a_soft_contact_is_stopped_with_a_readable_checkpoint(
     assert!(snap.time > 0.0);
     nothing_non_finite(&out, true);
     // Warned instead of stopped when the scenario says so: the run goes to its end.
-    let path = soft_drop(
-        (
-            "duration: 0.25,",
-            "duration: 0.15, watchdog: (action: Warn),",
-        ),
-        "soft-warn",
-    );
-    let (code, err, out) = run(&path);
+    let out = soft_drop_warned("(action: Warn)", "soft-warn");
+    assert!(out.join("final.json").exists());
+}
+
+/// The soft drop run for 0.15 s with the given watchdog section: it ends, with the overlap
+/// check's warning printed once; its output folder.
+fn soft_drop_warned(watchdog: &str, tag: &str) -> PathBuf {
+    let edit = format!("duration: 0.15, watchdog: {watchdog},");
+    let (code, err, out) = run(&soft_drop(("duration: 0.25,", &edit), tag));
     assert_eq!(code, 0, "{err}");
     assert_eq!(
         err.matches("warning: watchdog (overlap)").count(),
         1,
         "{err}"
     );
-    assert!(out.join("final.json").exists());
+    out
 }
 
 #[test]
@@ -184,20 +185,7 @@ fn an_overlap_that_only_warns_is_recorded_while_the_other_checks_still_stop() {
     // The soft contact above, its overlap check warning only: the run goes on, and summary.json
     // says when the overlap first passed 0.98 of the sum of the radii (the closed form above)
     // and how deep it went (never beyond 1, where the cores meet and the contact is lost).
-    let path = soft_drop(
-        (
-            "duration: 0.25,",
-            "duration: 0.15, watchdog: (overlap_action: Warn),",
-        ),
-        "soft-overlap-warn",
-    );
-    let (code, err, out) = run(&path);
-    assert_eq!(code, 0, "{err}");
-    assert_eq!(
-        err.matches("warning: watchdog (overlap)").count(),
-        1,
-        "{err}"
-    );
+    let out = soft_drop_warned("(overlap_action: Warn)", "soft-overlap-warn");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let rec = &summary["deepest_overlap"];
