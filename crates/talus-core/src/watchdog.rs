@@ -137,15 +137,16 @@ impl OverlapRecord {
         time: Real,
         fraction: Real,
     ) {
-        if watch.deepest > self.deepest {
-            self.deepest = watch.deepest;
+        let d = watch.depths;
+        if d.touching > self.deepest {
+            self.deepest = d.touching;
             self.deepest_at = time;
         }
-        if watch.deepest > fraction {
+        if d.touching > fraction {
             self.steps_beyond += 1;
             self.first_beyond_at.get_or_insert(time);
         }
-        if watch.deepest_ended > fraction {
+        if d.ended > fraction {
             self.ended_beyond += 1;
             self.first_ended_beyond_at.get_or_insert(time);
         }
@@ -169,82 +170,71 @@ pub struct StepAlarm {
 impl StepGuard {
     /// Whether `alarm` ends the step loop at its step.
     pub fn stops(&self, alarm: &StepAlarm) -> bool {
-        if alarm.check == OVERLAP {
+        self.stops_check(alarm.check)
+    }
+
+    /// Whether a failure of the check of this name ends the step loop at its step.
+    fn stops_check(&self, check: &str) -> bool {
+        if check == OVERLAP {
             self.stop_on_overlap
         } else {
             self.stop
         }
     }
 
-    /// The first check `watch` fails, at `time` after `step` steps.
+    /// The check `watch` fails, at `time` after `step` steps: the first that stops, else (with
+    /// `warnings`) the first that warns; a warning never hides a stop. Only the alarm returned
+    /// formats its message: a step that passes, or fails a check that is not wanted, allocates
+    /// nothing.
     pub(crate) fn test(
         &self,
         watch: &crate::solver::bodies::StepWatch,
         time: Real,
         step: u64,
+        warnings: bool,
     ) -> Option<StepAlarm> {
-        let alarm = |check, message| {
-            Some(StepAlarm {
-                check,
-                time,
-                step,
-                message,
-            })
-        };
-        let overlap = || {
-            if watch.deepest > self.overlap_fraction {
-                return alarm(
-                    OVERLAP,
-                    format!(
-                        "two bodies overlap by {:.3} of the sum of their sweeping radii, more \
-                         than {}: their cores are about to meet",
-                        watch.deepest, self.overlap_fraction
-                    ),
-                );
-            }
-            None
-        };
-        // The checks in the order below, but a stopping overlap check before warning ones,
-        // which would hide it.
-        if self.stop_on_overlap && !self.stop {
-            if let Some(a) = overlap() {
-                return Some(a);
-            }
-        }
-        if !watch.finite {
-            return alarm(
-                "non-finite",
-                "a position, velocity or angular velocity is not finite".to_string(),
-            );
-        }
         let (lo, hi) = self.domain;
         // No free body: the box is empty (lo > hi) and inside any domain.
-        if (0..3)
-            .any(|k| watch.lo[k] <= watch.hi[k] && (watch.lo[k] < lo[k] || watch.hi[k] > hi[k]))
-        {
-            return alarm(
-                "domain",
-                format!(
-                    "the free bodies span {:?} to {:?} m, beyond the domain {:?} to {:?} m",
-                    watch.lo.as_slice(),
-                    watch.hi.as_slice(),
-                    lo.as_slice(),
-                    hi.as_slice()
-                ),
-            );
-        }
-        if watch.fastest_sq > self.max_speed * self.max_speed {
-            return alarm(
-                "step",
-                format!(
-                    "a free body moved at {:.3e} m/s, faster than the Verlet margin per step \
-                     ({:.3e} m/s): its contacts could be missed",
-                    watch.fastest_sq.sqrt(),
-                    self.max_speed
-                ),
-            );
-        }
-        overlap()
+        let outside = (0..3)
+            .any(|k| watch.lo[k] <= watch.hi[k] && (watch.lo[k] < lo[k] || watch.hi[k] > hi[k]));
+        let failed = [
+            ("non-finite", !watch.finite),
+            ("domain", outside),
+            ("step", watch.fastest_sq > self.max_speed * self.max_speed),
+            (OVERLAP, watch.depths.touching > self.overlap_fraction),
+        ];
+        let stops = |check: &str| self.stops_check(check);
+        let (check, _) = failed
+            .iter()
+            .find(|&&(c, f)| f && stops(c))
+            .or_else(|| failed.iter().find(|&&(_, f)| f && warnings))?;
+        let message = match *check {
+            "non-finite" => "a position, velocity or angular velocity is not finite".to_string(),
+            "domain" => format!(
+                "the free bodies span {:?} to {:?} m, beyond the domain {:?} to {:?} m",
+                watch.lo.as_slice(),
+                watch.hi.as_slice(),
+                lo.as_slice(),
+                hi.as_slice()
+            ),
+            "step" => format!(
+                "a free body moved at {:.3e} m/s, faster than the Verlet margin per step \
+                 ({:.3e} m/s): its contacts could be missed",
+                watch.fastest_sq.sqrt(),
+                self.max_speed
+            ),
+            _ => format!(
+                "two bodies overlap by {:.3} of the sum of their sweeping radii, more than {}: \
+                 their cores are about to meet",
+                watch.depths.touching, self.overlap_fraction
+            ),
+        };
+        Some(StepAlarm {
+            check,
+            time,
+            step,
+            message,
+        })
     }
 }
 

@@ -42,12 +42,13 @@ impl Simulation {
                 self.solver
                     .overlaps
                     .add(&watch, self.solver.time, guard.overlap_fraction);
-                // A warning waits for the next output time; a stopping failure replaces it.
-                if !self.solver.alarm.as_ref().is_some_and(|a| guard.stops(a)) {
-                    if let Some(a) = guard.test(&watch, self.solver.time, self.solver.steps) {
-                        if self.solver.alarm.is_none() || guard.stops(&a) {
-                            self.solver.alarm = Some(a);
-                        }
+                // A warning waits for the next output time; a stopping failure replaces it (and
+                // is never replaced): with a warning waiting, only the stopping checks count.
+                let pending = self.solver.alarm.as_ref().map(|a| guard.stops(a));
+                if pending != Some(true) {
+                    let (t, n) = (self.solver.time, self.solver.steps);
+                    if let Some(a) = guard.test(&watch, t, n, pending.is_none()) {
+                        self.solver.alarm = Some(a);
                     }
                 }
                 if self.solver.alarm.as_ref().is_some_and(|a| guard.stops(a)) {
@@ -375,8 +376,7 @@ impl Simulation {
         s.steps += 1;
         s.time = s.time_origin + (s.steps - s.step_origin) as Real * dt;
         let mut watch = motion.watch;
-        watch.deepest = s.table.deepest.touching;
-        watch.deepest_ended = s.table.deepest.ended;
+        watch.depths = s.table.deepest;
         watch
     }
 }

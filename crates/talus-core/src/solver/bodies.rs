@@ -2,6 +2,7 @@
 //! vertices of every body, and the bounds on how far the bodies have moved since the last
 //! level-1 rebuild, gathered while they are posed.
 
+use super::narrow::Depths;
 use super::store::FEATURE_BITS;
 use crate::{Real, Rotation, Vector};
 use rayon::prelude::*;
@@ -315,11 +316,9 @@ pub(crate) struct StepWatch {
     pub lo: Vector,
     /// See `lo`.
     pub hi: Vector,
-    /// Deepest overlap of the step's contacts as a fraction of the sum of the two sweeping radii
-    /// (set by the force pass that follows the drift).
-    pub deepest: Real,
-    /// The same of the sub-contacts that ended in the step, at their last overlap.
-    pub deepest_ended: Real,
+    /// Deepest overlaps of the step's sub-contacts, touching and ended, as fractions of the sum
+    /// of the two sweeping radii (set by the force pass that follows the drift).
+    pub depths: Depths,
 }
 
 impl StepWatch {
@@ -329,8 +328,7 @@ impl StepWatch {
             fastest_sq: 0.0,
             lo: Vector::repeat(Real::INFINITY),
             hi: Vector::repeat(Real::NEG_INFINITY),
-            deepest: 0.0,
-            deepest_ended: 0.0,
+            depths: Depths::default(),
         }
     }
 
@@ -351,8 +349,7 @@ impl StepWatch {
             fastest_sq: a.fastest_sq.max(b.fastest_sq),
             lo: a.lo.inf(&b.lo),
             hi: a.hi.sup(&b.hi),
-            deepest: a.deepest.max(b.deepest),
-            deepest_ended: a.deepest_ended.max(b.deepest_ended),
+            depths: a.depths.max(b.depths),
         }
     }
 }

@@ -249,8 +249,8 @@ fn quiet(slot: &mut Slot, orphans: &mut Vec<hecs::Entity>) {
 
 /// Evaluates the sub-contacts of one pair whose bodies have moved, relative to each other, by at
 /// most `moved` (m) since the listing; returns the energy dissipated in this step (J): normal,
-/// friction, rolling; and the deepest overlaps. A candidate whose gap at listing exceeds `moved` cannot touch and is not
-/// evaluated.
+/// friction, rolling; and the deepest overlaps. A candidate whose gap at listing exceeds `moved`
+/// cannot touch and is not evaluated.
 #[inline]
 fn eval_pair(
     pair: &mut Pair,
@@ -439,7 +439,7 @@ fn eval_pair(
     block.set_wrench(pair.near as usize, (active > 0).then_some(wrench));
     pair.active = active;
     block.release_if_empty(pair); // a far pair again if nothing is left
-                                  // As a fraction of the overlap at which the cores meet, the sum of the radii (an overlap is
+                                  // As fractions of the overlap at which the cores meet, the sum of the radii (an overlap is
                                   // at most that sum, so it is not zero where an overlap is positive).
     let of_sum = |h: Real| {
         if h > 0.0 {
